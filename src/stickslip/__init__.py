@@ -1,0 +1,26 @@
+"""stickslip: fast, exact stick-slip simulation of linear structures with dry friction.
+
+One verb, `simulate`, on a `System` (e.g. the seed paper's `seed_2dof()`), an excitation
+(`Harmonic`, ...) and a friction treatment (`Regularized`, `Karnopp`, `Exact`).
+"""
+
+from .errors import ModelError, SolverError
+from .excitation import Harmonic, HarmonicSum, SampledTrack
+from .friction import Exact, Karnopp, Regularized
+from .model import (
+    SEED_TABLE1, Body, BodyPoint, Damper, FrictionElement, Spring, System, TrackPoint,
+    base_excited_1dof, seed_2dof,
+)
+from .result import Result, Stats
+from .simulate import simulate
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "simulate", "Result", "Stats",
+    "System", "Body", "BodyPoint", "TrackPoint", "Spring", "Damper", "FrictionElement",
+    "seed_2dof", "base_excited_1dof", "SEED_TABLE1",
+    "Harmonic", "HarmonicSum", "SampledTrack",
+    "Regularized", "Karnopp", "Exact",
+    "ModelError", "SolverError",
+]

@@ -1,0 +1,10 @@
+"""Model: components, the assembled `System`, and presets."""
+
+from .components import Body, BodyPoint, Damper, FrictionElement, Spring, TrackPoint
+from .presets import SEED_TABLE1, base_excited_1dof, seed_2dof
+from .system import ElementArrays, System
+
+__all__ = [
+    "Body", "BodyPoint", "TrackPoint", "Spring", "Damper", "FrictionElement",
+    "System", "ElementArrays", "seed_2dof", "base_excited_1dof", "SEED_TABLE1",
+]

@@ -1,0 +1,187 @@
+"""Components of a linear mechanical structure with friction (DESIGN.md §1).
+
+A structure is made of rigid `Body` objects (vertical displacement, and a pitch angle when the body
+has a pitch inertia) joined by two-point elements: `Spring`, `Damper` and `FrictionElement`.
+Each element joins a point P to a point Q; a point is either on a body (`BodyPoint`, at a lever
+arm along the body) or on the track (`TrackPoint`, one of the prescribed input channels).
+
+Sign conventions (SI units throughout: m, s, kg, N, rad):
+
+* A point's vertical displacement is ``z = y + x_arm * theta`` on a body (upwards positive,
+  ``theta`` positive when the point at positive ``x_arm`` rises) and ``z = u_i(t)`` on the track.
+* An element's relative displacement is ``z_P - z_Q`` and its relative velocity ``vrel`` the time
+  derivative of that.
+* An element's force is positive when it resists positive relative motion: a spring carries
+  ``k (z_P - z_Q)``, a damper ``c vrel``, a friction element a force in ``fs_max * Sign(vrel)``.
+  It pushes body P down and body Q up.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..errors import ModelError, check_finite, check_positive
+
+
+def _check_name(kind: str, name: object) -> str:
+    if not isinstance(name, str) or not name.strip():
+        raise ModelError(f"`name` ({name!r}) of a {kind} must be a non-empty string.")
+    return name
+
+
+@dataclass(frozen=True, slots=True)
+class Body:
+    """A rigid body moving vertically, optionally pitching.
+
+    Parameters
+    ----------
+    name : str
+        Unique name, e.g. ``"bogie"``.
+    mass : float
+        Mass in kg (> 0).
+    pitch_inertia : float or None
+        Pitch moment of inertia in kg m^2 (> 0); ``None`` (default) for a body without a pitch DOF.
+    coordinate : str or None
+        Name of the vertical displacement DOF (default ``y<k>`` with k its 1-based position).
+
+    Examples
+    --------
+    >>> Body("bogie", mass=3000.0)
+    Body(name='bogie', mass=3000.0, pitch_inertia=None, coordinate=None)
+    """
+
+    name: str
+    mass: float
+    pitch_inertia: float | None = None
+    coordinate: str | None = None
+
+    def __post_init__(self) -> None:
+        _check_name("Body", self.name)
+        object.__setattr__(
+            self, "mass", check_positive("mass", self.mass, f"the mass of body {self.name!r} in kg")
+        )
+        if self.pitch_inertia is not None:
+            object.__setattr__(
+                self,
+                "pitch_inertia",
+                check_positive(
+                    "pitch_inertia",
+                    self.pitch_inertia,
+                    f"the pitch inertia of body {self.name!r} in kg m^2 (use None for no pitch DOF)",
+                ),
+            )
+
+
+@dataclass(frozen=True, slots=True)
+class BodyPoint:
+    """A point on a body, at lever arm ``x`` (m) from its centre along the body."""
+
+    body: str
+    x: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "x", check_finite("x", self.x, "the lever arm of the point in m"))
+
+
+@dataclass(frozen=True, slots=True)
+class TrackPoint:
+    """A point on the track: its displacement is the prescribed input channel ``input`` (0-based)."""
+
+    input: int = 0
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.input, int) or self.input < 0:
+            raise ModelError(
+                f"`input` ({self.input!r}) of a TrackPoint must be an integer >= 0: "
+                "it is the index of the track input channel (wheelset)."
+            )
+
+
+Point = BodyPoint | TrackPoint
+
+
+def _check_points(kind: str, name: str, p: object, q: object) -> None:
+    for label, pt in (("p", p), ("q", q)):
+        if not isinstance(pt, BodyPoint | TrackPoint):
+            raise ModelError(
+                f"`{label}` ({pt!r}) of {kind} {name!r} must be a BodyPoint or a TrackPoint."
+            )
+    if isinstance(p, TrackPoint) and isinstance(q, TrackPoint):
+        raise ModelError(f"{kind} {name!r} joins two track points: at least one end must be on a body.")
+
+
+@dataclass(frozen=True, slots=True)
+class Spring:
+    """A linear spring of stiffness ``k`` (N/m) between points ``p`` and ``q``."""
+
+    name: str
+    p: Point
+    q: Point
+    k: float
+
+    def __post_init__(self) -> None:
+        _check_name("Spring", self.name)
+        _check_points("Spring", self.name, self.p, self.q)
+        object.__setattr__(
+            self, "k", check_positive("k", self.k, f"the stiffness of spring {self.name!r} in N/m")
+        )
+
+
+@dataclass(frozen=True, slots=True)
+class Damper:
+    """A linear viscous damper of coefficient ``c`` (N s/m) between points ``p`` and ``q``."""
+
+    name: str
+    p: Point
+    q: Point
+    c: float
+
+    def __post_init__(self) -> None:
+        _check_name("Damper", self.name)
+        _check_points("Damper", self.name, self.p, self.q)
+        object.__setattr__(
+            self, "c", check_positive("c", self.c, f"the damping of damper {self.name!r} in N s/m")
+        )
+
+
+@dataclass(frozen=True, slots=True)
+class FrictionElement:
+    """A dry-friction element between points ``p`` and ``q``.
+
+    Parameters
+    ----------
+    fs_max : float
+        Static friction limit in N (> 0): while stuck, ``|Ff| <= fs_max``.
+    f_kinetic : float or None
+        Kinetic (slip) force magnitude in N, ``0 < f_kinetic <= fs_max``; ``None`` (default) means
+        equal to ``fs_max``, as in the seed paper (Table 1: FsMax = FslipMax = 5000 N).
+    """
+
+    name: str
+    p: Point
+    q: Point
+    fs_max: float
+    f_kinetic: float | None = None
+
+    def __post_init__(self) -> None:
+        _check_name("FrictionElement", self.name)
+        _check_points("FrictionElement", self.name, self.p, self.q)
+        fs = check_positive(
+            "fs_max", self.fs_max, f"the static friction limit of {self.name!r} in N"
+        )
+        object.__setattr__(self, "fs_max", fs)
+        if self.f_kinetic is None:
+            object.__setattr__(self, "f_kinetic", fs)
+        else:
+            fk = check_positive(
+                "f_kinetic", self.f_kinetic, f"the kinetic friction force of {self.name!r} in N"
+            )
+            if fk > fs:
+                raise ModelError(
+                    f"`f_kinetic` ({fk!r}) of {self.name!r} must be <= `fs_max` ({fs!r}): "
+                    "the kinetic force cannot exceed the static limit."
+                )
+            object.__setattr__(self, "f_kinetic", fk)
+
+
+Element = Spring | Damper | FrictionElement

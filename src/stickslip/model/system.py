@@ -1,0 +1,282 @@
+"""`System`: components assembled once into the arrays of DESIGN.md Eq. (1).
+
+    M q'' + D q' + K q = -Bk u(t) - Bc u'(t) - Wf Ff
+
+Every element e joins points P and Q. With a point's displacement ``z = a^T q + b^T u``, the
+element's relative displacement is ``w_e^T q + beta_e^T u`` with ``w_e = a_P - a_Q`` and
+``beta_e = b_P - b_Q``; its force F_e pushes ``-w_e F_e`` into the equations of motion. Assembly
+is therefore a loop of rank-one updates (``K += k w w^T``, ``Bk += k w beta^T``, ...).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import ModelError, check_finite
+from .components import Body, BodyPoint, Damper, Element, FrictionElement, Spring, TrackPoint
+
+
+@dataclass(frozen=True, slots=True)
+class ElementArrays:
+    """Geometry of one family of elements: ``W`` (n, m), ``Beta`` (m, r), coefficient (m,)."""
+
+    W: np.ndarray
+    Beta: np.ndarray
+    coef: np.ndarray
+    names: tuple[str, ...]
+
+
+@dataclass(frozen=True, slots=True)
+class System:
+    """A linear mechanical structure with friction elements, assembled once.
+
+    Parameters
+    ----------
+    bodies : tuple of Body
+    elements : tuple of Spring, Damper, FrictionElement
+    input_delays : tuple of float, optional
+        Delay ``tau_i`` (s) of each track input channel behind the first (``s_i / V`` for a
+        wheelset at distance ``s_i`` behind the first at speed V). Its length sets the number of
+        inputs; default: as many zeros as the highest `TrackPoint` index used needs (at least 1).
+
+    Attributes
+    ----------
+    dof_names, velocity_names, input_names : tuple of str
+    friction_names, spring_names, damper_names : tuple of str
+    M, Minv, D, K : ndarray (n, n)
+    Bk, Bc : ndarray (n, r)
+    friction, springs, dampers : ElementArrays
+    fs_max, f_kinetic : ndarray (m,)
+        Static limit and kinetic force of each friction element (N).
+    G : ndarray (m, m)
+        Delassus matrix ``Wf^T M^-1 Wf`` of the friction elements.
+
+    Examples
+    --------
+    >>> from stickslip import seed_2dof
+    >>> sys = seed_2dof()
+    >>> sys.dof_names, sys.friction_names
+    (('y1', 'y2'), ('primary', 'secondary'))
+    """
+
+    bodies: tuple[Body, ...]
+    elements: tuple[Element, ...]
+    input_delays: tuple[float, ...] | None = None
+
+    dof_names: tuple[str, ...] = field(init=False, repr=False)
+    velocity_names: tuple[str, ...] = field(init=False, repr=False)
+    input_names: tuple[str, ...] = field(init=False, repr=False)
+    M: np.ndarray = field(init=False, repr=False)
+    Minv: np.ndarray = field(init=False, repr=False)
+    D: np.ndarray = field(init=False, repr=False)
+    K: np.ndarray = field(init=False, repr=False)
+    Bk: np.ndarray = field(init=False, repr=False)
+    Bc: np.ndarray = field(init=False, repr=False)
+    friction: ElementArrays = field(init=False, repr=False)
+    springs: ElementArrays = field(init=False, repr=False)
+    dampers: ElementArrays = field(init=False, repr=False)
+    fs_max: np.ndarray = field(init=False, repr=False)
+    f_kinetic: np.ndarray = field(init=False, repr=False)
+    G: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731  (frozen dataclass)
+        bodies = tuple(self.bodies)
+        elements = tuple(self.elements)
+        set_("bodies", bodies)
+        set_("elements", elements)
+        if not bodies:
+            raise ModelError("`bodies` is empty: a System needs at least one Body.")
+        for b in bodies:
+            if not isinstance(b, Body):
+                raise ModelError(f"`bodies` must hold Body objects, got {b!r}.")
+        for e in elements:
+            if not isinstance(e, Spring | Damper | FrictionElement):
+                raise ModelError(
+                    f"`elements` must hold Spring, Damper or FrictionElement objects, got {e!r}."
+                )
+        _unique("body", [b.name for b in bodies])
+        _unique("element", [e.name for e in elements])
+
+        # DOFs: each body's vertical displacement, then its pitch angle if it has pitch inertia.
+        index: dict[str, tuple[int, int | None]] = {}
+        dof, vel, mass = [], [], []
+        for i, b in enumerate(bodies):
+            iy = len(dof)
+            dof.append(b.coordinate or f"y{i + 1}")
+            vel.append("v" + dof[-1][1:] if dof[-1].startswith("y") else f"{dof[-1]}dot")
+            mass.append(b.mass)
+            ip = None
+            if b.pitch_inertia is not None:
+                ip = len(dof)
+                dof.append(f"theta{i + 1}")
+                vel.append(f"omega{i + 1}")
+                mass.append(b.pitch_inertia)
+            index[b.name] = (iy, ip)
+        _unique("DOF", dof)
+        n = len(dof)
+
+        used = [pt.input for e in elements for pt in (e.p, e.q) if isinstance(pt, TrackPoint)]
+        if self.input_delays is None:
+            delays = (0.0,) * max(1, max(used, default=0) + 1)
+        else:
+            delays = tuple(
+                check_finite("input_delays", d, "the delay of a track input in s")
+                for d in self.input_delays
+            )
+            if not delays:
+                raise ModelError("`input_delays` is empty: give one delay (s) per track input.")
+        if used and max(used) >= len(delays):
+            raise ModelError(
+                f"a TrackPoint uses input {max(used)} but `input_delays` has {len(delays)} entries: "
+                "give one delay per track input channel."
+            )
+        set_("input_delays", delays)
+        r = len(delays)
+
+        def row(pt) -> tuple[np.ndarray, np.ndarray]:
+            a, bvec = np.zeros(n), np.zeros(r)
+            if isinstance(pt, TrackPoint):
+                bvec[pt.input] = 1.0
+            else:
+                if pt.body not in index:
+                    raise ModelError(
+                        f"point on body {pt.body!r}: no such body (bodies: {sorted(index)})."
+                    )
+                iy, ip = index[pt.body]
+                a[iy] = 1.0
+                if pt.x != 0.0:
+                    if ip is None:
+                        raise ModelError(
+                            f"point on body {pt.body!r} has lever arm x={pt.x!r} but the body has "
+                            "no pitch DOF: give it a `pitch_inertia` or use x=0."
+                        )
+                    a[ip] = pt.x
+            return a, bvec
+
+        def family(kind, coef_attr) -> ElementArrays:
+            chosen = [e for e in elements if isinstance(e, kind)]
+            W, Beta = np.zeros((n, len(chosen))), np.zeros((len(chosen), r))
+            for j, e in enumerate(chosen):
+                (aP, bP), (aQ, bQ) = row(e.p), row(e.q)
+                W[:, j], Beta[j] = aP - aQ, bP - bQ
+                if not W[:, j].any():
+                    raise ModelError(
+                        f"element {e.name!r} joins two points that always move together; "
+                        "it would carry no force."
+                    )
+            coef = np.array([getattr(e, coef_attr) for e in chosen], dtype=float)
+            return ElementArrays(W, Beta, coef, tuple(e.name for e in chosen))
+
+        springs, dampers = family(Spring, "k"), family(Damper, "c")
+        friction = family(FrictionElement, "fs_max")
+        M = np.diag(np.array(mass, dtype=float))
+        Minv = np.diag(1.0 / np.array(mass, dtype=float))
+        K = springs.W @ (springs.coef[:, None] * springs.W.T)
+        Bk = springs.W @ (springs.coef[:, None] * springs.Beta)
+        D = dampers.W @ (dampers.coef[:, None] * dampers.W.T)
+        Bc = dampers.W @ (dampers.coef[:, None] * dampers.Beta)
+        fk = np.array([e.f_kinetic for e in elements if isinstance(e, FrictionElement)], float)
+
+        set_("dof_names", tuple(dof))
+        set_("velocity_names", tuple(vel))
+        set_("input_names", ("x",) if r == 1 else tuple(f"x{i + 1}" for i in range(r)))
+        for k, v in dict(M=M, Minv=Minv, D=D, K=K, Bk=Bk, Bc=Bc, friction=friction,
+                         springs=springs, dampers=dampers, fs_max=friction.coef.copy(),
+                         f_kinetic=fk, G=friction.W.T @ Minv @ friction.W).items():
+            if isinstance(v, np.ndarray):
+                v.setflags(write=False)
+            set_(k, v)
+        for fam in (springs, dampers, friction):
+            for a in (fam.W, fam.Beta, fam.coef):
+                a.setflags(write=False)
+
+    # -- sizes ------------------------------------------------------------------------------
+    @property
+    def n_dof(self) -> int:
+        return len(self.dof_names)
+
+    @property
+    def n_inputs(self) -> int:
+        return len(self.input_delays)
+
+    @property
+    def n_friction(self) -> int:
+        return len(self.friction.names)
+
+    @property
+    def friction_names(self) -> tuple[str, ...]:
+        return self.friction.names
+
+    @property
+    def spring_names(self) -> tuple[str, ...]:
+        return self.springs.names
+
+    @property
+    def damper_names(self) -> tuple[str, ...]:
+        return self.dampers.names
+
+    def kernel_arrays(self) -> tuple:
+        """The arrays the compiled Runge-Kutta kernels read (``integrate/_kernels.py``).
+
+        Returns ``(L, Wm, G, fs, fk, cd, lay)``. Every quantity the right-hand side needs is
+        linear in ``z = [q, v, u, u', u'']`` (length ``2n + 3r``), so it is one row of ``L``::
+
+            rows 0 .. n-1        acc0 = M^-1 (-K q - D v - Bk u - Bc u')   (friction-free)
+            n .. n+m-1           vrel of each friction element: Wf^T v + Bf u'
+            n+m .. n+2m-1        c0 = Wf^T acc0 + Bf u'' (relative acceleration, friction-free)
+            n+2m .. n+3m-1       track velocity Bf u' under each friction element
+            n+3m .. +p-1         force of each spring/damper attached to the track
+            n+3m+p .. +p-1       the track velocity under it
+            n+3m+2p .. +md-1     relative velocity of each damper
+
+        ``Wm = M^-1 Wf`` (n, m), ``G`` the Delassus matrix, ``fs``/``fk`` static limits and
+        kinetic forces, ``cd`` damper coefficients, ``lay = [n, m, r, p, md]``.
+        """
+        n, r, m = self.n_dof, self.n_inputs, self.n_friction
+        nz = 2 * n + 3 * r
+        Q, V, U, DU, DDU = (slice(0, n), slice(n, 2 * n), slice(2 * n, 2 * n + r),
+                            slice(2 * n + r, 2 * n + 2 * r), slice(2 * n + 2 * r, nz))
+        acc = np.zeros((n, nz))
+        acc[:, Q], acc[:, V] = -self.Minv @ self.K, -self.Minv @ self.D
+        acc[:, U], acc[:, DU] = -self.Minv @ self.Bk, -self.Minv @ self.Bc
+        fr = self.friction
+        g = np.zeros((m, nz))
+        g[:, V], g[:, DU] = fr.W.T, fr.Beta
+        c0 = fr.W.T @ acc
+        c0[:, DDU] += fr.Beta
+        vf = np.zeros((m, nz))
+        vf[:, DU] = fr.Beta
+        tp_f, tp_v = [], []
+        for fam, on_q in ((self.springs, True), (self.dampers, False)):
+            for e in range(fam.coef.size):
+                if not fam.Beta[e].any():
+                    continue  # not attached to the track: no input power
+                f = np.zeros(nz)
+                if on_q:
+                    f[Q], f[U] = fam.coef[e] * fam.W[:, e], fam.coef[e] * fam.Beta[e]
+                else:
+                    f[V], f[DU] = fam.coef[e] * fam.W[:, e], fam.coef[e] * fam.Beta[e]
+                v = np.zeros(nz)
+                v[DU] = fam.Beta[e]
+                tp_f.append(f)
+                tp_v.append(v)
+        dp = self.dampers
+        gd = np.zeros((dp.coef.size, nz))
+        gd[:, V], gd[:, DU] = dp.W.T, dp.Beta
+        p = len(tp_f)
+        L = np.vstack([acc, g, c0, vf, np.array(tp_f).reshape(p, nz),
+                       np.array(tp_v).reshape(p, nz), gd])
+        c = lambda a: np.array(a, dtype=float, order="C")  # writable: one numba signature
+        return (c(L), c(self.Minv @ fr.W), c(self.G), c(self.fs_max), c(self.f_kinetic),
+                c(dp.coef), np.array([n, m, r, p, dp.coef.size], dtype=np.int64))
+
+
+def _unique(kind: str, names: list[str]) -> None:
+    seen = set()
+    for nm in names:
+        if nm in seen:
+            raise ModelError(f"{kind} name {nm!r} is used twice: names must be unique.")
+        seen.add(nm)

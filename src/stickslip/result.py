@@ -1,0 +1,276 @@
+"""`Result`: what a simulation returns -- time-major arrays, forces, modes, step sizes, counters.
+
+Rows are the recorded instants: every accepted step for the Runge-Kutta treatments; the output
+grid plus both sides of every event for `Exact`. Units are SI (m, m/s, N, s). Signs follow
+DESIGN.md §1: displacements up positive; ``vrel`` of an element is ``d/dt (z_P - z_Q)``; its
+force is positive when it resists positive relative motion (``Ff = FsMax sign(vrel)`` while
+slipping); ``mode`` is 0 while stuck and ``sign(vrel)`` while slipping.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any, Mapping
+
+import numpy as np
+
+STATUS_MESSAGES = {
+    "success": "The simulation reached the end of its time span.",
+    "max_steps": "The maximum number of solver steps was reached. Try increasing `max_steps` "
+    "(or loosen `rtol`/`atol`).",
+    "step_too_small": "The step size fell below 10 x the spacing of floating-point numbers at t: "
+    "the problem is too stiff for this explicit integrator at these tolerances.",
+    "max_events": "The maximum number of events was reached. Try increasing `max_events`.",
+    "chattering": "Events accumulate at one instant (Zeno/chattering): the friction elements "
+    "switch endlessly without time advancing.",
+}
+
+
+@dataclass(frozen=True, slots=True)
+class Stats:
+    """Counters recorded by the kernel itself.
+
+    ``wall_time_s`` is the time of the compiled solve only (no compilation, no Python set-up or
+    post-processing), measured the same way for every treatment.
+    """
+
+    n_steps: int
+    n_rejected: int
+    nfev: int
+    n_events: int
+    wall_time_s: float
+    status: str
+    integrator: str
+    events_by_kind: Mapping[str, int] = field(default_factory=lambda: MappingProxyType({}))
+
+    @property
+    def success(self) -> bool:
+        return self.status == "success"
+
+    @property
+    def message(self) -> str:
+        return STATUS_MESSAGES.get(self.status, self.status)
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Result:
+    """The outcome of `simulate`.
+
+    Attributes
+    ----------
+    system, excitation, treatment
+        What was simulated.
+    t : ndarray (N,)
+        Recorded instants (s). Event instants appear twice (before and after the switch).
+    q, v, a : ndarray (N, n)
+        Generalized displacements (m, rad), velocities and accelerations.
+    u, du : ndarray (N, r)
+        Track input displacement (m) and velocity (m/s) of each channel.
+    vrel, Ff : ndarray (N, m)
+        Relative velocity (m/s) and force (N) of each friction element.
+    mode : ndarray (N, m) of int8
+        0 stick, +1/-1 slip in the positive/negative direction.
+    h : ndarray (N,)
+        Accepted step size ending at each row (s); NaN where the row is not a step end.
+    work : ndarray (N, 3)
+        Cumulative work (J) of the track on the structure, dissipated by friction
+        (``∫ Ff vrel dt``) and by viscous dampers, from the start to each row.
+    is_event : ndarray (N,) of bool
+        True on rows recorded at an event (Exact only).
+    events : ndarray (E,) structured, fields ``t``, ``element``, ``kind``
+        Every mode switch (Exact only); ``kind`` is ``"stick"`` (slip -> stick) or ``"slip"``.
+    stats : Stats
+    """
+
+    system: Any
+    excitation: Any
+    treatment: Any
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    u: np.ndarray
+    du: np.ndarray
+    vrel: np.ndarray
+    Ff: np.ndarray
+    mode: np.ndarray
+    h: np.ndarray
+    work: np.ndarray
+    stats: Stats
+    is_event: np.ndarray | None = None
+    events: np.ndarray | None = None
+    settings: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
+
+    def __post_init__(self) -> None:
+        if self.is_event is None:
+            object.__setattr__(self, "is_event", np.zeros(self.t.size, dtype=bool))
+        if self.events is None:
+            object.__setattr__(self, "events", np.zeros(0, dtype=EVENT_DTYPE))
+        for name in ("t", "q", "v", "a", "u", "du", "vrel", "Ff", "mode", "h", "work",
+                     "is_event", "events"):
+            getattr(self, name).setflags(write=False)
+
+    # -- derived signals -------------------------------------------------------------------
+    @property
+    def Fel(self) -> np.ndarray:
+        """Spring forces (N, ms) in N: ``k (z_P - z_Q)``, positive when resisting positive
+        relative displacement (the seed's ``Fel1 = k1 (y1 - x)``, ``Fel2 = k2 (y2 - y1)``)."""
+        sp = self.system.springs
+        z = self.q @ sp.W + self.u @ sp.Beta.T
+        return z * sp.coef
+
+    @property
+    def energy(self) -> np.ndarray:
+        """Mechanical energy (N,) in J: kinetic + spring (gravity omitted, DESIGN.md §1)."""
+        sp = self.system.springs
+        z = self.q @ sp.W + self.u @ sp.Beta.T
+        kin = 0.5 * np.einsum("ij,jk,ik->i", self.v, self.system.M, self.v)
+        return kin + 0.5 * (z**2 * sp.coef).sum(axis=1)
+
+    def energy_balance(self) -> dict[str, float]:
+        """Energy budget over the run (J): ``E(end) - E(0) = W_track - W_friction - W_viscous``.
+
+        Returns the terms, the ``residual`` and ``relative`` (residual over the largest term).
+        """
+        e = self.energy
+        w_in, w_fr, w_vi = self.work[-1]
+        de = e[-1] - e[0]
+        residual = de - (w_in - w_fr - w_vi)
+        scale = max(abs(w_in), abs(w_fr), abs(w_vi), float(np.max(np.abs(e))), 1e-300)
+        return {"delta_energy": float(de), "work_track": float(w_in),
+                "dissipated_friction": float(w_fr), "dissipated_viscous": float(w_vi),
+                "residual": float(residual), "relative": float(abs(residual) / scale)}
+
+    # -- stick / slip ----------------------------------------------------------------------
+    def _element_index(self, element: int | str) -> int:
+        names = self.system.friction_names
+        if isinstance(element, str):
+            if element not in names:
+                from .errors import ModelError
+
+                raise ModelError(f"`element` ({element!r}) is not a friction element: {names}.")
+            return names.index(element)
+        if not 0 <= int(element) < len(names):
+            from .errors import ModelError
+
+            raise ModelError(f"`element` ({element!r}) must be in 0..{len(names) - 1}.")
+        return int(element)
+
+    def stick_intervals(self, element: int | str) -> list[tuple[float, float]]:
+        """Maximal time spans (s) during which ``element`` is stuck (mode 0 at both ends of
+        every recorded interval inside the span)."""
+        j = self._element_index(element)
+        stuck = self.mode[:, j] == 0
+        both = stuck[:-1] & stuck[1:]
+        out: list[tuple[float, float]] = []
+        start = None
+        for i, b in enumerate(both):
+            if b and start is None:
+                start = self.t[i]
+            elif not b and start is not None:
+                out.append((float(start), float(self.t[i])))
+                start = None
+        if start is not None:
+            out.append((float(start), float(self.t[-1])))
+        return [iv for iv in out if iv[1] > iv[0]]
+
+    def stick_fraction(self) -> np.ndarray:
+        """Fraction of the time span (m,) each friction element spends stuck."""
+        dt = np.diff(self.t)
+        span = self.t[-1] - self.t[0]
+        stuck = (self.mode[:-1] == 0) & (self.mode[1:] == 0)
+        if span <= 0:
+            return np.zeros(self.mode.shape[1])
+        return (dt[:, None] * stuck).sum(axis=0) / span
+
+    # -- export ----------------------------------------------------------------------------
+    def columns(self) -> dict[str, np.ndarray]:
+        """The CSV columns in order (see the README's output reference)."""
+        s = self.system
+        cols: dict[str, np.ndarray] = {"t": self.t}
+        for i, nm in enumerate(s.input_names):
+            cols[nm] = self.u[:, i]
+        for i, nm in enumerate(s.input_names):
+            cols[nm + "dot"] = self.du[:, i]
+        for i, nm in enumerate(s.dof_names):
+            cols[nm] = self.q[:, i]
+        for i, nm in enumerate(s.velocity_names):
+            cols[nm] = self.v[:, i]
+        for j in range(s.n_friction):
+            cols[f"vrel{j + 1}"] = self.vrel[:, j]
+        fel = self.Fel
+        for j in range(fel.shape[1]):
+            cols[f"Fel{j + 1}"] = fel[:, j]
+        for j in range(s.n_friction):
+            cols[f"Ff{j + 1}"] = self.Ff[:, j]
+        for j in range(s.n_friction):
+            cols[f"mode{j + 1}"] = self.mode[:, j]
+        cols["h"] = self.h
+        return cols
+
+    def to_dataframe(self):
+        """A `pandas.DataFrame` with the CSV columns."""
+        import pandas as pd
+
+        return pd.DataFrame(self.columns())
+
+    def to_csv(self, path) -> None:
+        """Write the CSV atomically (a temporary file renamed into place; nothing partial)."""
+        from .io import atomic_write
+
+        df = self.to_dataframe()
+        with atomic_write(path) as tmp:
+            df.to_csv(tmp, index=False, float_format="%.17g", na_rep="")
+
+    def max_abs(self) -> dict[str, float]:
+        """Largest ``|y_i|`` per DOF and ``|Ff_j|`` per friction element."""
+        out = {nm: float(np.max(np.abs(self.q[:, i]))) for i, nm in enumerate(self.system.dof_names)}
+        for j in range(self.system.n_friction):
+            out[f"Ff{j + 1}"] = float(np.max(np.abs(self.Ff[:, j]))) if self.t.size else 0.0
+        return out
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-ready summary (see the README's output reference)."""
+        st = self.stats
+        sf = self.stick_fraction()
+        out = {
+            "treatment": self.treatment.name,
+            "treatment_parameters": _treatment_params(self.treatment),
+            "integrator": st.integrator,
+            "status": st.status,
+            "t_start": float(self.t[0]),
+            "t_end": float(self.t[-1]),
+            "wall_time_s": st.wall_time_s,
+            "n_steps": st.n_steps,
+            "n_rejected": st.n_rejected,
+            "nfev": st.nfev,
+            "n_events": st.n_events,
+            "events_by_kind": dict(st.events_by_kind),
+            "stick_fraction": {nm: float(sf[j]) for j, nm in enumerate(self.system.friction_names)},
+            "max_abs": self.max_abs(),
+            "energy_balance": self.energy_balance(),
+        }
+        out.update({k: v for k, v in self.settings.items()})
+        if self.events.size:
+            names = self.system.friction_names
+            out["events"] = [
+                {"t": float(e["t"]), "element": names[int(e["element"])], "kind": str(e["kind"])}
+                for e in self.events
+            ]
+        return out
+
+    def plot(self, kind: str = "overview", **kwargs):
+        """Plot the result (see `stickslip.plotting.plot_result`); returns ``(fig, axes)``."""
+        from .plotting import plot_result
+
+        return plot_result(self, kind=kind, **kwargs)
+
+
+EVENT_DTYPE = np.dtype([("t", "f8"), ("element", "i8"), ("kind", "U5")])
+
+
+def _treatment_params(tr) -> dict[str, Any]:
+    from dataclasses import fields
+
+    return {f.name: getattr(tr, f.name) for f in fields(tr)}

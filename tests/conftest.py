@@ -1,0 +1,20 @@
+import sys
+from pathlib import Path
+
+import pytest
+
+# the independent scipy references live beside the tests (tests/ref_*.py)
+sys.path.insert(0, str(Path(__file__).parent))
+
+from stickslip import Harmonic, seed_2dof  # noqa: E402
+
+
+@pytest.fixture(scope="session")
+def seed():
+    return seed_2dof()
+
+
+@pytest.fixture(scope="session")
+def seed_input():
+    """The seed's Fig. 2 case: A = 20 mm, omega = 5 rad/s."""
+    return Harmonic(0.02, 5.0)

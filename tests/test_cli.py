@@ -1,0 +1,117 @@
+"""`stickslip simulate`: the CSV/JSON contract and one-line errors with exit code 2."""
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from stickslip.cli import main
+
+COLUMNS = ["t", "x", "xdot", "y1", "y2", "v1", "v2", "vrel1", "vrel2", "Fel1", "Fel2",
+           "Ff1", "Ff2", "mode1", "mode2", "h"]
+BASE = ["simulate", "--amplitude", "0.02", "--omega", "5", "--t-end", "2"]
+
+
+def run(argv, capsys):
+    with pytest.raises(SystemExit) as info:
+        main(argv)
+        raise SystemExit(0)
+    out = capsys.readouterr()
+    return info.value.code or 0, out.out, out.err
+
+
+@pytest.mark.parametrize("treatment", ["tanh", "karnopp"])
+def test_simulate_writes_csv_and_summary(tmp_path, capsys, treatment):
+    csv, js = tmp_path / "run.csv", tmp_path / "summary.json"
+    code, out, err = run(BASE + ["--treatment", treatment, "--out", str(csv), "--summary", str(js)],
+                         capsys)
+    assert code == 0, err
+    df = pd.read_csv(csv)
+    assert list(df.columns) == COLUMNS
+    summ = json.loads(js.read_text())
+    for key in ("treatment", "wall_time_s", "n_steps", "n_rejected", "nfev", "stick_fraction",
+                "max_abs"):
+        assert key in summ
+    assert summ["treatment"] == treatment and len(df) == summ["n_steps"] + 1
+    assert set(summ["stick_fraction"]) == {"primary", "secondary"}
+    assert set(summ["max_abs"]) == {"y1", "y2", "Ff1", "Ff2"}
+    assert summ["max_abs"]["Ff1"] == pytest.approx(np.abs(df["Ff1"]).max())
+    assert summ["max_abs"]["y2"] == pytest.approx(np.abs(df["y2"]).max())
+    assert set(df["mode1"].unique()) <= {-1, 0, 1}
+    assert math.isnan(df["h"][0]) and np.allclose(df["h"][1:], np.diff(df["t"]))
+    assert "wrote" in out
+
+
+@pytest.mark.parametrize(
+    "extra,flag",
+    [
+        (["--treatment", "karnopp", "--m1", "-3000"], "--m1"),
+        (["--treatment", "karnopp", "--eta", "0"], "--eta"),
+        (["--treatment", "karnopp", "--eta", "-1e-6"], "--eta"),
+        (["--treatment", "tanh", "--C", "0"], "--C"),
+        (["--treatment", "tanh", "--C", "-5"], "--C"),
+        (["--treatment", "tanh", "--amplitude", "nan"], "--amplitude"),
+        (["--treatment", "tanh", "--amplitude", "inf"], "--amplitude"),
+        (["--treatment", "tanh", "--t-end", "0"], "--t-end"),
+        (["--treatment", "tanh", "--t-end", "-1"], "--t-end"),
+        (["--treatment", "stribeck"], "--treatment"),
+    ],
+)
+def test_bad_input_one_line_exit_2(tmp_path, capsys, extra, flag):
+    csv = tmp_path / "run.csv"
+    argv = BASE + ["--out", str(csv)] + extra
+    code, out, err = run(argv, capsys)
+    assert code == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and flag in lines[0] and "Traceback" not in err
+    assert lines[0].startswith("stickslip: error:")
+    assert list(tmp_path.iterdir()) == []  # nothing written
+
+
+@pytest.mark.parametrize("where", ["missing_dir", "read_only_dir", "is_dir"])
+def test_unwritable_output(tmp_path, capsys, where):
+    if where == "missing_dir":
+        out = tmp_path / "nope" / "run.csv"
+    elif where == "read_only_dir":
+        ro = tmp_path / "ro"
+        ro.mkdir()
+        ro.chmod(0o500)
+        out = ro / "run.csv"
+        if __import__("os").access(ro, __import__("os").W_OK):  # root ignores permissions
+            out = tmp_path / "nope2" / "run.csv"
+    else:
+        out = tmp_path
+    code, _, err = run(BASE + ["--treatment", "karnopp", "--out", str(out)], capsys)
+    assert code == 2 and "--out" in err and len(err.strip().splitlines()) == 1
+
+
+def test_unwritable_summary_writes_nothing(tmp_path, capsys):
+    csv = tmp_path / "run.csv"
+    code, _, err = run(BASE + ["--treatment", "karnopp", "--out", str(csv), "--summary",
+                               str(tmp_path / "no" / "s.json")], capsys)
+    assert code == 2 and "--summary" in err and not csv.exists()
+
+
+def test_solver_failure_keeps_partial_results(tmp_path, capsys):
+    csv = tmp_path / "run.csv"
+    code, _, err = run(BASE + ["--treatment", "tanh", "--max-steps", "50", "--out", str(csv)],
+                       capsys)
+    assert code == 3 and "maximum number of solver steps" in err.lower()
+    assert len(pd.read_csv(csv)) == 51
+
+
+def test_module_entry_point(tmp_path):
+    """`python -m stickslip` in a fresh process, as a user runs it."""
+    csv = tmp_path / "r.csv"
+    ok = subprocess.run([sys.executable, "-m", "stickslip", *BASE, "--treatment", "karnopp",
+                         "--out", str(csv)], capture_output=True, text=True, timeout=120)
+    assert ok.returncode == 0, ok.stderr
+    bad = subprocess.run([sys.executable, "-m", "stickslip", *BASE, "--treatment", "karnopp",
+                          "--eta", "-1", "--out", str(csv)], capture_output=True, text=True,
+                         timeout=120)
+    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
+    assert "Traceback" not in bad.stderr

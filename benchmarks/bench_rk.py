@@ -1,0 +1,98 @@
+"""Compiled `simulate` vs scipy's `solve_ivp` on the seed case, both treatments, one run.
+
+    python benchmarks/bench_rk.py [--repeat-ours 21] [--repeat-scipy 5] [--json out.json]
+
+The peer is what a Python user would write without stickslip: the same 2-DOF model as a plain
+Python RHS (numpy scalars; Karnopp with the consistent stick forces enumerated by hand) given to
+`solve_ivp(method="RK23")` with the same tolerances (tests/ref_scipy_rk.py, also the tests'
+reference). Ours is timed warm (kernels compiled and loaded), as `stats.wall_time_s` (the
+compiled solve) and end to end (`simulate()` including result assembly). Medians of repeats;
+the machines are shared and noisy, so read the ratios. Finally a second `stickslip simulate`
+process is timed (numba cache warm) end to end.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests"))
+
+from ref_scipy_rk import solve_seed  # noqa: E402
+
+from stickslip import Harmonic, Karnopp, Regularized, seed_2dof, simulate  # noqa: E402
+
+
+def median_time(fn, repeat):
+    times, out = [], None
+    for _ in range(repeat):
+        tic = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - tic)
+    return statistics.median(times), out
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat-ours", type=int, default=21)
+    ap.add_argument("--repeat-scipy", type=int, default=5)
+    ap.add_argument("--json", type=Path, default=None, help="also write the numbers as JSON")
+    args = ap.parse_args(argv)
+
+    system, track = seed_2dof(), Harmonic(0.02, 5.0)
+    rows = []
+    for name, treatment in (("tanh", Regularized(9000.0)), ("karnopp", Karnopp(1e-6))):
+        simulate(system, track, treatment, t_span=10.0)  # warm: compile / load the cache
+        walls = []
+
+        def ours():
+            res = simulate(system, track, treatment, t_span=10.0)
+            walls.append(res.stats.wall_time_s)
+            return res
+
+        t_ours_e2e, res = median_time(ours, args.repeat_ours)
+        t_ours = statistics.median(walls)
+        t_scipy, ref = median_time(lambda: solve_seed(name), args.repeat_scipy)
+        rows.append(dict(treatment=name, ours_solve_s=t_ours, ours_simulate_s=t_ours_e2e,
+                         scipy_s=t_scipy, ratio_solve=t_scipy / t_ours,
+                         ratio_simulate=t_scipy / t_ours_e2e,
+                         ours_steps=res.stats.n_steps, scipy_steps=int(ref.t.size - 1),
+                         ours_nfev=res.stats.nfev, scipy_nfev=int(ref.nfev)))
+
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = [sys.executable, "-m", "stickslip", "simulate", "--treatment", "karnopp",
+               "--amplitude", "0.02", "--omega", "5", "--t-end", "10",
+               "--out", f"{tmp}/run.csv", "--summary", f"{tmp}/run.json"]
+        subprocess.run(cmd, check=True, capture_output=True)  # first: fills the numba cache
+        cli = []
+        for _ in range(3):
+            tic = time.perf_counter()
+            subprocess.run(cmd, check=True, capture_output=True)
+            cli.append(time.perf_counter() - tic)
+    t_cli = statistics.median(cli)
+
+    print("Seed case: omega = 5 rad/s, A = 20 mm, 10 s from rest, RK23, rtol 1e-8, atol 1e-6")
+    print(f"medians of {args.repeat_ours} (ours) and {args.repeat_scipy} (scipy) runs\n")
+    print("| treatment | stickslip solve | stickslip simulate() | scipy solve_ivp | ratio (solve) "
+          "| ratio (simulate) | steps ours / scipy | RHS evals ours / scipy |")
+    print("|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        print(f"| {r['treatment']} | {r['ours_solve_s'] * 1e3:.2f} ms | "
+              f"{r['ours_simulate_s'] * 1e3:.2f} ms | {r['scipy_s']:.3f} s | "
+              f"{r['ratio_solve']:.0f}x | {r['ratio_simulate']:.0f}x | "
+              f"{r['ours_steps']} / {r['scipy_steps']} | {r['ours_nfev']} / {r['scipy_nfev']} |")
+    print(f"\nsecond `stickslip simulate` process (numba cache warm), end to end: {t_cli:.2f} s "
+          f"(median of 3)")
+    if args.json:
+        args.json.write_text(json.dumps({"rows": rows, "cli_second_process_s": t_cli}, indent=2))
+
+
+if __name__ == "__main__":
+    main()

@@ -13,6 +13,8 @@ from .model import (
 )
 from .result import Result, Stats
 from .simulate import simulate
+from .study import compare, reproduce
+from .sweep import Dask, Processes, omega_grid, sweep
 
 __version__ = "0.1.0"
 
@@ -23,4 +25,5 @@ __all__ = [
     "Harmonic", "HarmonicSum", "SampledTrack",
     "Regularized", "Karnopp", "Exact",
     "ModelError", "SolverError",
+    "sweep", "omega_grid", "Processes", "Dask", "compare", "reproduce",
 ]

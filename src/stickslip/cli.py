@@ -104,6 +104,261 @@ def simulate(treatment, amplitude, omega, t_end, rtol, atol, eta, C, integrator,
         sys.exit(EXIT_SOLVER_FAILED)
 
 
+class _FloatList(click.ParamType):
+    """A comma-separated list of numbers, e.g. ``0.002,0.02``."""
+
+    name = "LIST"
+
+    def convert(self, value, param, ctx):
+        if isinstance(value, list | tuple):
+            return [float(v) for v in value]
+        try:
+            out = [float(v) for v in str(value).split(",") if v.strip()]
+        except ValueError:
+            self.fail(f"{value!r} is not a comma-separated list of numbers", param, ctx)
+        if not out:
+            self.fail("the list is empty", param, ctx)
+        return out
+
+
+class _Param(click.ParamType):
+    """``NAME=v1,v2,...``: one more sweep dimension."""
+
+    name = "NAME=V1,V2"
+
+    def convert(self, value, param, ctx):
+        if isinstance(value, tuple):
+            return value
+        name, sep, vals = str(value).partition("=")
+        if not sep or not name.strip() or not vals.strip():
+            self.fail(f"{value!r} is not NAME=v1,v2,... (e.g. eta=1e-4,1e-5,1e-6)", param, ctx)
+        items = [v.strip() for v in vals.split(",") if v.strip()]
+        if name.strip() != "integrator":
+            try:
+                items = [float(v) for v in items]
+            except ValueError:
+                self.fail(f"{value!r}: the values of {name} must be numbers", param, ctx)
+            if name.strip() == "max_steps":
+                items = [int(v) for v in items]
+        return name.strip(), items
+
+
+_MEANING = {
+    "--omega-min": "the lowest angular frequency in rad/s",
+    "--omega-max": "the highest angular frequency in rad/s",
+    "--omega": "the track angular frequency in rad/s", "--t-end": "the end time in s",
+    "--rtol": "the relative tolerance", "--atol": "the absolute tolerance",
+    "--eta": "the half-width of the Karnopp stick band in m/s",
+    "--C": "the steepness of the tanh friction law in s/m",
+    "--rtol-factor": "the factor by which rtol is loosened and tightened",
+}
+
+
+def _check_flags(positive=(), counts=(), finite=()) -> None:
+    """Validate here too, so that each message names the command-line option."""
+    from .errors import check_finite, check_positive
+
+    for flag, val in positive:
+        check_positive(flag, val, _MEANING.get(flag, "a setting of this command"))
+    for flag, val in counts:
+        if val is not None and val < 1:
+            raise ModelError(f"`{flag}` ({val}) must be a positive integer.")
+    for flag, vals in finite:
+        for v in vals:
+            check_finite(flag, v, "a finite number")
+
+
+def _engine(workers, scheduler, dask_workers):
+    from .sweep import Dask, Processes
+
+    if scheduler is not None and dask_workers is not None:
+        raise ModelError("`--scheduler` and `--dask-workers` exclude each other: connect to a "
+                         "cluster, or start a local one.")
+    if (scheduler is not None or dask_workers is not None) and workers is not None:
+        raise ModelError("`--workers` (local processes) cannot be combined with Dask "
+                         "(`--scheduler`/`--dask-workers`).")
+    if scheduler is not None:
+        return Dask(address=scheduler)
+    if dask_workers is not None:
+        if dask_workers < 1:
+            raise ModelError(f"`--dask-workers` ({dask_workers}) must be a positive integer.")
+        return Dask(n_workers=dask_workers)
+    if workers is not None and workers < 1:
+        raise ModelError(f"`--workers` ({workers}) must be a positive integer.")
+    return Processes(workers)
+
+
+_ENGINE_OPTIONS = [
+    click.option("--workers", type=int, default=None,
+                 help="Local worker processes [default: one per core; 1 = in this process]."),
+    click.option("--scheduler", metavar="ADDRESS", default=None,
+                 help="Run on an existing Dask cluster (e.g. tcp://host:8786)."),
+    click.option("--dask-workers", type=int, default=None, metavar="N",
+                 help="Start a Dask LocalCluster with N worker processes for the run."),
+    click.option("--quiet", is_flag=True, help="No progress bar on stderr."),
+]
+
+
+def _with_engine_options(f):
+    for opt in reversed(_ENGINE_OPTIONS):
+        f = opt(f)
+    return f
+
+
+@cli.command()
+@click.option("--amplitudes", type=_FloatList(), default="0.002,0.02", show_default=True,
+              help="Track amplitudes A in m, comma-separated.")
+@click.option("--omega-min", type=float, default=1.0, show_default=True,
+              help="Lowest angular frequency in rad/s.")
+@click.option("--omega-max", type=float, default=100.0, show_default=True,
+              help="Highest angular frequency in rad/s.")
+@click.option("--n-omega", type=int, default=500, show_default=True,
+              help="Number of frequencies (both ends included).")
+@click.option("--grid", type=click.Choice(["log", "linear"]), default="log", show_default=True,
+              help="Spacing of the frequencies.")
+@click.option("--treatments", default="tanh,karnopp", show_default=True,
+              help="Comma-separated: tanh, karnopp, exact.")
+@click.option("--t-end", type=float, default=10.0, show_default=True,
+              help="End time in s (each run starts at rest at t = 0).")
+@click.option("--rtol", type=float, default=1e-8, show_default=True, help="Relative tolerance.")
+@click.option("--atol", type=float, default=1e-6, show_default=True, help="Absolute tolerance.")
+@click.option("--integrator", type=click.Choice(["rk23", "rk45"]), default="rk23",
+              show_default=True, help="Runge-Kutta pair of the tanh and Karnopp runs.")
+@click.option("--eta", type=float, default=1e-6, show_default=True,
+              help="Karnopp stick band half-width in m/s.")
+@click.option("--C", "C", type=float, default=9000.0, show_default=True,
+              help="tanh steepness in s/m.")
+@click.option("--max-steps", type=int, default=10_000_000, show_default=True,
+              help="Step limit per run (a point that hits it is recorded as 'max_steps').")
+@click.option("--param", "params", type=_Param(), multiple=True,
+              help="One more grid dimension, NAME=v1,v2,... (repeatable): a model parameter "
+                   "(m1, m2, k1, k2, fs_max1, fs_max2, f_slip1, f_slip2, c1, c2), C, eta, "
+                   "stick_level, rtol, atol, t_end, max_steps or integrator.")
+@click.option("--no-record", is_flag=True,
+              help="Counters and wall times only (about half the cost); stick_fraction, "
+                   "max_abs_y and max_abs_Ff are then NaN.")
+@click.option("--repeat", type=int, default=1, show_default=True,
+              help="Timed solves per point (wall_time_s is their median).")
+@click.option("--min-time", type=float, default=0.0, show_default=True,
+              help="Solve a point again (up to 20 times) until its timed solves add up to "
+                   "this many seconds.")
+@click.option("--batch-size", type=int, default=None, help="Points per task [default: ~16].")
+@click.option("--fresh", is_flag=True,
+              help="Ignore and restart the journal (recompute every point).")
+@click.option("--out", required=True, type=click.Path(dir_okay=True),
+              help="Output dataset: .nc (netCDF-4) or .zarr; its journal "
+                   "<out>.journal.jsonl makes reruns resume.")
+@_with_engine_options
+def sweep(amplitudes, omega_min, omega_max, n_omega, grid, treatments, t_end, rtol, atol,
+          integrator, eta, C, max_steps, params, no_record, repeat, min_time, batch_size,
+          fresh, out, workers, scheduler, dask_workers, quiet) -> None:
+    """Sweep frequency x amplitude x treatment (x any --param) and write an xarray dataset.
+
+    Example: stickslip sweep --amplitudes 0.002,0.02 --omega-min 1 --omega-max 100
+    --n-omega 500 --treatments tanh,karnopp --t-end 10 --out sweep.nc
+    """
+    from .sweep import omega_grid
+    from .sweep import sweep as run
+
+    _check_flags(positive=[("--omega-min", omega_min), ("--omega-max", omega_max),
+                           ("--t-end", t_end), ("--rtol", rtol), ("--atol", atol),
+                           ("--eta", eta), ("--C", C)],
+                 counts=[("--n-omega", n_omega), ("--max-steps", max_steps),
+                         ("--repeat", repeat), ("--batch-size", batch_size)],
+                 finite=[("--amplitudes", amplitudes)])
+    if min_time < 0:
+        raise ModelError(f"`--min-time` ({min_time}) must be >= 0 (seconds of timed solve).")
+    names = [p[0] for p in params]
+    if len(set(names)) != len(names):
+        raise ModelError(f"`--param` names a parameter twice: {names}.")
+    ds = run(omega_grid(omega_min, omega_max, n_omega, grid), amplitudes, treatments,
+             params=dict(params), t_end=t_end, rtol=rtol, atol=atol, integrator=integrator,
+             eta=eta, C=C, max_steps=max_steps, record=not no_record, repeat=repeat,
+             min_time_s=min_time, batch_size=batch_size, resume=not fresh, out=out,
+             engine=_engine(workers, scheduler, dask_workers), progress=not quiet)
+    click.echo(_sweep_line(ds, out))
+
+
+def _sweep_line(ds, out) -> str:
+    import collections
+
+    st = collections.Counter(ds.status.values.ravel().tolist())
+    failed = ", ".join(f"{n} {k}" for k, n in sorted(st.items()) if k != "success")
+    return (f"wrote {out}: {ds.attrs['n_points']} points ({ds.attrs['n_computed']} computed, "
+            f"{ds.attrs['n_reused']} from the journal) in {ds.attrs['elapsed_s']:.1f} s on "
+            f"{ds.attrs['engine']}; " + (f"failed: {failed}" if failed else "all succeeded"))
+
+
+@cli.command()
+@click.option("--amplitude", type=float, default=0.02, show_default=True,
+              help="Track amplitude A in m.")
+@click.option("--omega", type=float, default=5.0, show_default=True,
+              help="Track angular frequency in rad/s.")
+@click.option("--t-end", type=float, default=10.0, show_default=True, help="End time in s.")
+@click.option("--treatments", default="tanh,karnopp,exact", show_default=True,
+              help="Comma-separated: tanh, karnopp, exact (exact is skipped, with a note, "
+                   "where not available).")
+@click.option("--eta", type=float, default=1e-6, show_default=True,
+              help="Karnopp stick band half-width in m/s.")
+@click.option("--C", "C", type=float, default=9000.0, show_default=True,
+              help="tanh steepness in s/m.")
+@click.option("--rtol", type=float, default=1e-8, show_default=True, help="Relative tolerance.")
+@click.option("--atol", type=float, default=1e-6, show_default=True, help="Absolute tolerance.")
+@click.option("--integrator", type=click.Choice(["rk23", "rk45"]), default="rk23",
+              show_default=True, help="Runge-Kutta pair of the tanh and Karnopp runs.")
+@click.option("--rtol-factor", type=float, default=100.0, show_default=True,
+              help="Stability: rerun at rtol x and / this factor.")
+@click.option("--repeat", type=int, default=5, show_default=True,
+              help="Wall time: median of this many solves.")
+@click.option("--format", "fmt", type=click.Choice(["text", "markdown", "json"]),
+              default="text", show_default=True, help="Output format on stdout.")
+def compare(amplitude, omega, t_end, treatments, eta, C, rtol, atol, integrator, rtol_factor,
+            repeat, fmt) -> None:
+    """Score the seed's treatments (and Exact) on one case by its §3.4 criteria.
+
+    Example: stickslip compare --amplitude 0.02 --omega 5 --t-end 10
+    """
+    from .study import compare as run
+
+    _check_flags(positive=[("--omega", omega), ("--t-end", t_end), ("--rtol", rtol),
+                           ("--atol", atol), ("--eta", eta), ("--C", C),
+                           ("--rtol-factor", rtol_factor)],
+                 counts=[("--repeat", repeat)], finite=[("--amplitude", [amplitude])])
+    res = run(amplitude, omega, t_end=t_end, treatments=treatments, eta=eta, C=C, rtol=rtol,
+              atol=atol, integrator=integrator, rtol_factor=rtol_factor, repeat=repeat)
+    click.echo({"text": res.to_text, "markdown": res.to_markdown,
+                "json": lambda: json.dumps(res.to_dict(), indent=2)}[fmt]())
+
+
+@cli.command()
+@click.option("--out", required=True, type=click.Path(file_okay=False),
+              help="Output directory (created if missing).")
+@click.option("--n-omega", type=int, default=500, show_default=True,
+              help="Frequencies of the Fig. 8 sweep (the seed: 500), log-spaced in 1-100 rad/s.")
+@click.option("--n-omega-study", type=int, default=40, show_default=True,
+              help="Frequencies of the eta-study sweep.")
+@click.option("--min-time", type=float, default=0.01, show_default=True,
+              help="Fig. 8 timing: repeat a point's solve until this many seconds are timed "
+                   "(median).")
+@click.option("--fresh", is_flag=True, help="Recompute the sweeps (ignore their journals).")
+@_with_engine_options
+def reproduce(out, n_omega, n_omega_study, min_time, fresh, workers, scheduler, dask_workers,
+              quiet) -> None:
+    """Reproduce the seed paper: Figures 2-8, its eta and C studies, and a report.
+
+    Example: stickslip reproduce --out repro   (then open repro/report.html)
+    """
+    from .study import reproduce as run
+
+    _check_flags(counts=[("--n-omega", n_omega), ("--n-omega-study", n_omega_study)])
+    if min_time < 0:
+        raise ModelError(f"`--min-time` ({min_time}) must be >= 0 (seconds of timed solve).")
+    res = run(out, n_omega=n_omega, n_omega_study=n_omega_study, min_time_s=min_time,
+              resume=not fresh, engine=_engine(workers, scheduler, dask_workers),
+              progress=not quiet)
+    click.echo(res.summary())
+
+
 def main(argv: list[str] | None = None) -> None:
     """Entry point: run the CLI; bad input gives one line on stderr and exit code 2."""
     try:

@@ -9,7 +9,7 @@ slipping); ``mode`` is 0 while stuck and ``sign(vrel)`` while slipping.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import InitVar, dataclass, field
 from types import MappingProxyType
 from typing import Any, Mapping
 
@@ -75,7 +75,8 @@ class Result:
         Accepted step size ending at each row (s); NaN where the row is not a step end.
     work : ndarray (N, 3)
         Cumulative work (J) of the track on the structure, dissipated by friction
-        (``∫ Ff vrel dt``) and by viscous dampers, from the start to each row.
+        (``∫ Ff vrel dt``) and by viscous dampers, from the start to each row. Computed on
+        first access (the constructor takes the array or a function returning it).
     is_event : ndarray (N,) of bool
         True on rows recorded at an event (Exact only).
     events : ndarray (E,) structured, fields ``t``, ``element``, ``kind``
@@ -96,18 +97,22 @@ class Result:
     Ff: np.ndarray
     mode: np.ndarray
     h: np.ndarray
-    work: np.ndarray
     stats: Stats
     is_event: np.ndarray | None = None
     events: np.ndarray | None = None
     settings: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
+    work: InitVar[Any] = None
+    _work: Any = field(init=False, repr=False, default=None)
 
-    def __post_init__(self) -> None:
+    def __post_init__(self, work) -> None:
+        if work is None:
+            raise TypeError("Result needs `work`: an (N, 3) array or a function returning it")
+        object.__setattr__(self, "_work", work)
         if self.is_event is None:
             object.__setattr__(self, "is_event", np.zeros(self.t.size, dtype=bool))
         if self.events is None:
             object.__setattr__(self, "events", np.zeros(0, dtype=EVENT_DTYPE))
-        for name in ("t", "q", "v", "a", "u", "du", "vrel", "Ff", "mode", "h", "work",
+        for name in ("t", "q", "v", "a", "u", "du", "vrel", "Ff", "mode", "h",
                      "is_event", "events"):
             getattr(self, name).setflags(write=False)
 
@@ -266,6 +271,18 @@ class Result:
 
         return plot_result(self, kind=kind, **kwargs)
 
+
+def _work(self) -> np.ndarray:
+    w = self._work
+    if callable(w):
+        w = np.asarray(w())
+        w.setflags(write=False)
+        object.__setattr__(self, "_work", w)
+    return w
+
+
+# a property added after the dataclass is made, so that `work` stays an init argument
+Result.work = property(_work, doc="Cumulative work (N, 3) in J: track, friction, viscous.")
 
 EVENT_DTYPE = np.dtype([("t", "f8"), ("element", "i8"), ("kind", "U5")])
 

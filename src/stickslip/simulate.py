@@ -131,9 +131,11 @@ def simulate(
     tcode = treatment.code
     tpar = np.array([treatment.kernel_param, getattr(treatment, "stick_level", 0.0)])
     if tcode == K.REGULARIZED:
-        solver, evaluate = K.rk_solve_regularized, K.evaluate_rows_regularized
+        solver, evaluate, works = (K.rk_solve_regularized, K.evaluate_rows_regularized,
+                                   K.work_integrals_regularized)
     else:
-        solver, evaluate = K.rk_solve_karnopp, K.evaluate_rows_karnopp
+        solver, evaluate, works = (K.rk_solve_karnopp, K.evaluate_rows_karnopp,
+                                   K.work_integrals_karnopp)
     A, B, C, E = (np.array(x) for x in (tab.a, tab.b, tab.c, tab.e))
     args = (ka, exc, tpar, A, B, C, E, tab.error_order)
     _warm_up(solver, args, y0)
@@ -141,7 +143,7 @@ def simulate(
     ts, ys, hs, counts, status = solver(
         *args, t0, t1, y0, rtol, atol, first_step or 0.0, max_step, max_steps, record)
     wall = time.perf_counter() - tic
-    u, du, acc, vrel, Ff, works = evaluate(ka, exc, tpar, A, B, C, ts, ys, hs)
+    u, du, acc, vrel, Ff = evaluate(ka, exc, tpar, ts, ys)
     mode = _modes(treatment, vrel, Ff, system.f_kinetic)
     stats = Stats(n_steps=int(counts[0]), n_rejected=int(counts[1]), nfev=int(counts[2]),
                   n_events=0, wall_time_s=wall, status=_STATUS[int(status)],
@@ -149,7 +151,7 @@ def simulate(
     res = Result(
         system=system, excitation=excitation, treatment=treatment,
         t=ts, q=ys[:, :n], v=ys[:, n:], a=acc, u=u, du=du, vrel=vrel, Ff=Ff, mode=mode,
-        h=hs, work=works, stats=stats,
+        h=hs, stats=stats, work=lambda: works(ka, exc, tpar, A, B, C, ts, ys, hs),
         settings=MappingProxyType({"rtol": rtol, "atol": atol}),
     )
     if not stats.success and raise_on_failure:

@@ -481,53 +481,67 @@ def rk_solve_karnopp(ka, exc, tpar, A, B, C, E, error_order, t0, t1, y0,
 
 
 @njit(cache=True, inline="always")
-def _evaluate_rows(ka, exc, tcode, tpar, A, B, C, ts, ys, hs):
+def _evaluate_rows(ka, exc, tcode, tpar, ts, ys):
     L, Wm, G, fs, fk, cd, lay = ka
     ekind, edata, edelays = exc
     z, rv, F, fb, ib, Gw = make_work(ka, exc)
     N = ts.size
     n, m, r = lay[0], lay[1], lay[2]
     ny = 2 * n
-    ns = B.size
-    Kst = np.empty((ns + 1, ny))
-    Pst = np.empty((ns + 1, 3))
+    dy = np.empty((1, ny))
     y = np.empty(ny)
-    ytmp = np.empty(ny)
     u = np.empty((N, r))
     du = np.empty((N, r))
     acc = np.empty((N, n))
     vrel = np.empty((N, m))
     Ff = np.empty((N, m))
-    works = np.zeros((N, 3))
     for k in range(N):
         for i in range(ny):
             y[i] = ys[k, i]
         rhs(ts[k], y, L, Wm, G, fs, fk, cd, lay, ekind, edata, edelays, tcode, tpar,
-            z, rv, F, fb, ib, Gw, Kst, 0)
+            z, rv, F, fb, ib, Gw, dy, 0)
         for i in range(r):
             u[k, i] = z[2 * n + i]
             du[k, i] = z[2 * n + r + i]
         for i in range(n):
-            acc[k, i] = Kst[0, n + i]
+            acc[k, i] = dy[0, n + i]
         for j in range(m):
             vrel[k, j] = rv[n + j]
             Ff[k, j] = F[j]
-        if k + 1 == N:
-            break
-        # the work done over step k -> k+1: the stages the integrator used (same arithmetic,
-        # so the same values), weighted like the state update
-        p = powers(L, cd, lay, z, rv, F)
-        for c_ in range(3):
-            Pst[0, c_] = p[c_]
+    return u, du, acc, vrel, Ff
+
+
+@njit(cache=True, inline="always")
+def _work_integrals(ka, exc, tcode, tpar, A, B, C, ts, ys, hs):
+    L, Wm, G, fs, fk, cd, lay = ka
+    ekind, edata, edelays = exc
+    z, rv, F, fb, ib, Gw = make_work(ka, exc)
+    N = ts.size
+    ny = 2 * lay[0]
+    ns = B.size
+    Kst = np.empty((ns + 1, ny))
+    Pst = np.empty((ns + 1, 3))
+    y = np.empty(ny)
+    ytmp = np.empty(ny)
+    works = np.zeros((N, 3))
+    for k in range(N - 1):
         h = hs[k + 1]
-        if h != h:  # not a step (exact solver rows): no quadrature here
+        for c_ in range(3):
+            works[k + 1, c_] = works[k, c_]
+        if h != h:  # not a step: no quadrature here
             continue
-        for s in range(1, ns):
-            for i in range(ny):
-                a_ = 0.0
-                for j in range(s):
-                    a_ += A[s, j] * Kst[j, i]
-                ytmp[i] = y[i] + h * a_
+        for i in range(ny):
+            y[i] = ys[k, i]
+        for s in range(ns):
+            if s == 0:
+                for i in range(ny):
+                    ytmp[i] = y[i]
+            else:
+                for i in range(ny):
+                    a_ = 0.0
+                    for j in range(s):
+                        a_ += A[s, j] * Kst[j, i]
+                    ytmp[i] = y[i] + h * a_
             rhs(ts[k] + C[s] * h, ytmp, L, Wm, G, fs, fk, cd, lay, ekind, edata, edelays,
                 tcode, tpar, z, rv, F, fb, ib, Gw, Kst, s)
             p = powers(L, cd, lay, z, rv, F)
@@ -537,25 +551,36 @@ def _evaluate_rows(ka, exc, tcode, tpar, A, B, C, ts, ys, hs):
             a_ = 0.0
             for j in range(ns):
                 a_ += B[j] * Pst[j, c_]
-            works[k + 1, c_] = works[k, c_] + h * a_
-    return u, du, acc, vrel, Ff, works
+            works[k + 1, c_] += h * a_
+    return works
 
 
 @njit(cache=True)
-def evaluate_rows_regularized(ka, exc, tpar, A, B, C, ts, ys, hs):
-    """Track input, accelerations, relative velocities, friction forces and cumulative works
-    at the recorded states of a tanh run.
-
-    Returns ``(u, du, acc, vrel, Ff, works)``, time-major. The friction law depends on
-    ``(t, y)`` only, so these are exactly the values the integrator used. The works re-evaluate
-    each accepted step's stages (``A``, ``B``, ``C`` of the tableau that made it) and weight the
-    powers by ``B``: the quadrature consistent with the integration, computed outside the timed
-    solve.
-    """
-    return _evaluate_rows(ka, exc, REGULARIZED, tpar, A, B, C, ts, ys, hs)
+def evaluate_rows_regularized(ka, exc, tpar, ts, ys):
+    """Track input, accelerations, relative velocities and friction forces at the recorded
+    states of a tanh run: ``(u, du, acc, vrel, Ff)``, time-major. The friction law depends on
+    ``(t, y)`` only, so these are exactly the values the integrator used."""
+    return _evaluate_rows(ka, exc, REGULARIZED, tpar, ts, ys)
 
 
 @njit(cache=True)
-def evaluate_rows_karnopp(ka, exc, tpar, A, B, C, ts, ys, hs):
+def evaluate_rows_karnopp(ka, exc, tpar, ts, ys):
     """`evaluate_rows_regularized` for a Karnopp run."""
-    return _evaluate_rows(ka, exc, KARNOPP, tpar, A, B, C, ts, ys, hs)
+    return _evaluate_rows(ka, exc, KARNOPP, tpar, ts, ys)
+
+
+@njit(cache=True)
+def work_integrals_regularized(ka, exc, tpar, A, B, C, ts, ys, hs):
+    """Cumulative works (N, 3: track input, friction, viscous) of a tanh run.
+
+    Re-evaluates each accepted step's stages (``A``, ``C`` of the tableau that made it: same
+    arithmetic, so the same values) and weights the powers by ``B``, the quadrature consistent
+    with the integration -- computed on demand, outside the timed solve.
+    """
+    return _work_integrals(ka, exc, REGULARIZED, tpar, A, B, C, ts, ys, hs)
+
+
+@njit(cache=True)
+def work_integrals_karnopp(ka, exc, tpar, A, B, C, ts, ys, hs):
+    """`work_integrals_regularized` for a Karnopp run."""
+    return _work_integrals(ka, exc, KARNOPP, tpar, A, B, C, ts, ys, hs)

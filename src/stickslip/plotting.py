@@ -380,12 +380,13 @@ def fig8_time_ratio(ds, *, stick=None):
     axes[1].set_ylabel("RHS-evaluation ratio\ntanh / Karnopp [-]")
     rt = float(ds.attrs.get("rtol", np.nan))
     fig.suptitle(
-        f"Fig. 8 - cost of the continuous (tanh) over the discontinuous (Karnopp) model, "
+        "Fig. 8 - cost of the continuous (tanh) over the discontinuous (Karnopp) model\n"
         f"{om.size} log-spaced ω, {ds.attrs.get('integrator', 'rk23').upper()} at rtol {rt:g}, "
-        f"t = 0-{ds.attrs.get('t_end', 10):g} s\n"
-        "top: wall time of the compiled solve (this machine); middle: RHS evaluations "
-        "(machine-independent); above the dashed line the regularized model costs more",
-        fontsize=9)
+        f"t = 0-{ds.attrs.get('t_end', 10):g} s; above the dashed line the regularized model "
+        "costs more", fontsize=9)
+    axes[0].set_title("wall time of the compiled solve (this machine, median of repeated "
+                      "solves)", fontsize=8)
+    axes[1].set_title("right-hand-side evaluations (machine-independent)", fontsize=8)
     if stick is not None:
         sk = stick
         if "eta" in sk.dims:

@@ -89,12 +89,14 @@ def trajectory_error(res, ref) -> dict[str, np.ndarray]:
     }
 
 
-def _median_wall(system, exc, tr, kw, repeat: int) -> float:
-    """Median wall time of ``repeat`` compiled solves, recorded as in the Fig. 8 sweep
-    (``record=False``)."""
+def _median_wall(system, exc, tr, kw, repeat: int, min_time_s: float = 0.0) -> float:
+    """Median wall time of ``repeat`` compiled solves -- more (up to 20) while they add up to
+    less than ``min_time_s`` -- recorded as in the Fig. 8 sweep (``record=False``)."""
     kw = dict(kw, record=False, raise_on_failure=False)
-    return float(np.median([simulate(system, exc, tr, **kw).stats.wall_time_s
-                            for _ in range(repeat)]))
+    walls: list[float] = []
+    while len(walls) < repeat or (sum(walls) < min_time_s and len(walls) < 20):
+        walls.append(simulate(system, exc, tr, **kw).stats.wall_time_s)
+    return float(np.median(walls))
 
 
 def exact_available() -> bool:
@@ -672,7 +674,8 @@ def _study_row(case, pname, pval, r, err, system, exc, tr) -> dict:
     return {
         "case": case, pname: pval, "status": r.stats.status, "nfev": r.stats.nfev,
         "n_steps": r.stats.n_steps,
-        "wall_time_s": _median_wall(system, exc, tr, dict(t_span=r.t[-1] - r.t[0]), 3),
+        "wall_time_s": _median_wall(system, exc, tr, dict(t_span=r.t[-1] - r.t[0]), 1,
+                                    min_time_s=0.01),
         "stick_fraction": float(met["stick_fraction"][0]),
         "stick_fraction_secondary": float(met["stick_fraction"][-1]),
         "creep": float(np.nanmax(met["creep"])) if np.any(np.isfinite(met["creep"])) else 0.0,

@@ -14,13 +14,17 @@ and the stick forces of each mode are derived by hand from them:
 * secondary stuck, primary slipping (F1 = s1 fk1): the two bodies move together,
   (m1 + m2) a = -Fel1 - F1, F2 = -Fel2 - m2 a.
 
-Mode selection at an event enumerates the candidate modes of the elements at rest (stick,
-slip +, slip -), preferring the most stuck elements, and takes the first consistent one
-(stuck: |F| <= fs; slipping from rest: its relative acceleration has the slip's sign). An
-element whose stick force has just reached its limit slips that way (at that instant stick and
-slip are both consistent when fs = fk; the force is growing past the limit). Event functions
-(``direction=-1``, so a function leaving zero at a restart cannot fire): ``s_j g_j`` for a
-slipping element, ``fs_j -+ F_j`` for a stuck one.
+Mode selection at an event (the rule of DESIGN.md §2, enumerated by hand here): for the
+elements at rest, the box problem with the *static* limits -- each element either stuck with
+|F| <= fs, or at +-fs with its relative acceleration (with that force) in that direction; the
+candidates are enumerated, most stuck first, and the first consistent one taken (the solution
+is unique: G is positive definite). Elements at a limit slip, with the kinetic force fk; with
+them fixed the others are decided again, until no element leaves the rest set. (With fs > fk
+several modes can be consistent at once; this rule picks the one whose forces at the static
+limits are consistent.) An element whose stick force has just reached its limit slips that
+way (at that instant stick and slip are both consistent when fs = fk; the force is growing
+past the limit). Event functions (``direction=-1``, so a function leaving zero at a restart
+cannot fire): ``s_j g_j`` for a slipping element, ``fs_j -+ F_j`` for a stuck one.
 
 A "kind" is the element's new state: "stick" (it sticks) or "slip" (it starts to slip, also
 when it reverses through rest).
@@ -49,9 +53,11 @@ class TwoDof:
         A, w = self.A, self.w
         return A * math.sin(w * t), A * w * math.cos(w * t), -A * w * w * math.sin(w * t)
 
-    def forces(self, t, y, mode):
-        """``(F1, F2, a1, a2)`` in ``mode = (s1, s2)`` (0 stick, +-1 slip)."""
+    def forces(self, t, y, mode, slip_force=None):
+        """``(F1, F2, a1, a2)`` in ``mode = (s1, s2)`` (0 stick, +-1 slip); a slipping element
+        carries ``s fk`` (or ``s slip_force[j]``)."""
         p = self.p
+        fk1, fk2 = slip_force if slip_force is not None else (p["fk1"], p["fk2"])
         y1, y2, v1, v2 = y
         x, xd, xdd = self.track(t)
         fel1 = p["k1"] * (y1 - x)
@@ -62,14 +68,14 @@ class TwoDof:
             F2 = -fel2 - m2 * xdd
             F1 = -fel1 - (m1 + m2) * xdd
         elif s1 == 0:
-            F2 = s2 * p["fk2"]
+            F2 = s2 * fk2
             F1 = -fel1 + fel2 + F2 - m1 * xdd
         elif s2 == 0:
-            F1 = s1 * p["fk1"]
+            F1 = s1 * fk1
             a = (-fel1 - F1) / (m1 + m2)
             F2 = -fel2 - m2 * a
         else:
-            F1, F2 = s1 * p["fk1"], s2 * p["fk2"]
+            F1, F2 = s1 * fk1, s2 * fk2
         a1 = (-fel1 - F1 + fel2 + F2) / m1
         a2 = (-fel2 - F2) / m2
         return F1, F2, a1, a2
@@ -83,38 +89,49 @@ class TwoDof:
     def vrel(self, t, y):
         return y[2] - self.track(t)[1], y[3] - y[2]
 
-    def rel_acc(self, t, y, mode):
-        F1, F2, a1, a2 = self.forces(t, y, mode)
+    def rel_acc(self, t, y, mode, slip_force=None):
+        F1, F2, a1, a2 = self.forces(t, y, mode, slip_force)
         return a1 - self.track(t)[2], a2 - a1
 
     def select(self, t, y, keep, forced):
         """Mode after an event. ``keep``: {j: s} slipping elements that go on slipping;
         ``forced``: {j: s} elements whose stick force reached the limit ``s fs``. The others
-        are at rest; candidates with more stuck elements first, the first consistent wins."""
+        are at rest and decided by the box problem with the static limits (see the module
+        docstring); elements at a limit slip with fk, and the rest is decided again."""
         p = self.p
         fixed = {**keep, **forced}
-        rest = [j for j in (0, 1) if j not in fixed]
-        cands = list(itertools.product((0, 1, -1), repeat=len(rest)))
-        cands.sort(key=lambda c: -sum(1 for s in c if s == 0))
-        for c in cands:
-            mode = [0, 0]
-            for j, s in fixed.items():
-                mode[j] = s
-            for j, s in zip(rest, c):
-                mode[j] = s
-            mode = tuple(mode)
-            F = self.forces(t, y, mode)[:2]
-            ga = self.rel_acc(t, y, mode)
-            ok = True
-            for j, s in zip(rest, c):
-                lim = p["fs1"] if j == 0 else p["fs2"]
-                if s == 0 and abs(F[j]) > lim * (1 + 1e-12):
-                    ok = False
-                if s != 0 and s * ga[j] <= 0.0:
-                    ok = False
-            if ok:
-                return mode
-        raise RuntimeError(f"no consistent mode at t={t}")
+        lim = (p["fs1"], p["fs2"])
+        while True:
+            rest = [j for j in (0, 1) if j not in fixed]
+            if not rest:
+                break
+            cands = sorted(itertools.product((0, 1, -1), repeat=len(rest)),
+                           key=lambda c: -sum(1 for s in c if s == 0))
+            for c in cands:
+                mode = [0, 0]
+                force = [p["fk1"], p["fk2"]]  # the fixed ones slip with fk ...
+                for j, s in fixed.items():
+                    mode[j] = s
+                for j, s in zip(rest, c):
+                    mode[j] = s
+                    force[j] = lim[j]  # ... the candidates at the static limit
+                mode = tuple(mode)
+                F = self.forces(t, y, mode, force)[:2]
+                ga = self.rel_acc(t, y, mode, force)
+                ok = all((abs(F[j]) <= lim[j] * (1 + 1e-12)) if s == 0 else (s * ga[j] >= 0.0)
+                         for j, s in zip(rest, c))
+                if ok:
+                    break
+            else:
+                raise RuntimeError(f"no consistent mode at t={t}")
+            at_limit = {j: s for j, s in zip(rest, c) if s != 0}
+            if not at_limit:
+                break
+            fixed.update(at_limit)
+        mode = [0, 0]
+        for j, s in fixed.items():
+            mode[j] = s
+        return tuple(mode)
 
     def events(self, mode):
         p = self.p

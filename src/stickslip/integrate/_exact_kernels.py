@@ -1344,3 +1344,617 @@ def evaluate_rows_exact(xkind, X, Wm, G, fs, fk, cd, lay, Abase, ekind, edata, e
                     s += Wk[k, i]
                 xp[i] = s
     return u, du, acc, vrel, Ff, works
+
+
+# ---------------------------------------------------------------------------------------------
+# numerical propagation: DOP853 with dense output (inputs that are not sums of harmonics)
+# ---------------------------------------------------------------------------------------------
+@njit(cache=True, inline="always")
+def _rhs_num(t, w, slot, X, cAcc, cF, cd, lay, mode, ekind, edata, edelays, x, zin, out, row):
+    """``out[row] = d/dt [q, v, W_track, W_friction, W_viscous]`` in the mode of ``slot``
+    (inputs layout of x). Leaves x (the extended state) filled."""
+    n = lay[0]
+    m = lay[1]
+    p = lay[3]
+    md = lay[4]
+    nx = x.size
+    for i in range(2 * n):
+        x[i] = w[i]
+    input_eval(ekind, edata, edelays, t, zin, 0)
+    for i in range(zin.size):
+        x[2 * n + i] = zin[i]
+    x[nx - 1] = 1.0
+    for i in range(n):
+        out[row, i] = w[n + i]
+        s = 0.0
+        for k in range(nx):
+            s += cAcc[slot, i, k] * x[k]
+        out[row, n + i] = s
+    base = n + 3 * m
+    p_in = 0.0
+    p_fr = 0.0
+    for j in range(m):
+        f = 0.0
+        vt = 0.0
+        g = 0.0
+        for k in range(nx):
+            f += cF[slot, j, k] * x[k]
+            vt += X[n + 2 * m + j, k] * x[k]
+            g += X[n + j, k] * x[k]
+        p_in += f * vt
+        if mode[j] != 0:
+            p_fr += f * g
+    for e in range(p):
+        a = 0.0
+        b = 0.0
+        for k in range(nx):
+            a += X[base + e, k] * x[k]
+            b += X[base + p + e, k] * x[k]
+        p_in += a * b
+    p_vi = 0.0
+    for d in range(md):
+        a = 0.0
+        for k in range(nx):
+            a += X[base + 2 * p + d, k] * x[k]
+        p_vi += cd[d] * a * a
+    out[row, 2 * n] = p_in
+    out[row, 2 * n + 1] = p_fr
+    out[row, 2 * n + 2] = p_vi
+
+
+@njit(cache=True)
+def _dense_eval(Fd, y_old, sig, out):
+    """DOP853's 7th-order interpolant (scipy ``Dop853DenseOutput``) at cell fraction sig."""
+    ny = y_old.size
+    for i in range(ny):
+        v = 0.0
+        for r in range(Fd.shape[0] - 1, -1, -1):
+            v += Fd[r, i]
+            if (Fd.shape[0] - 1 - r) % 2 == 0:
+                v *= sig
+            else:
+                v *= 1.0 - sig
+        out[i] = v + y_old[i]
+
+
+@njit(cache=True)
+def _event_value_num(t, w, slot, e, cR, n, ekind, edata, edelays, x, zin):
+    nx = x.size
+    for i in range(2 * n):
+        x[i] = w[i]
+    input_eval(ekind, edata, edelays, t, zin, 0)
+    for i in range(zin.size):
+        x[2 * n + i] = zin[i]
+    x[nx - 1] = 1.0
+    s = 0.0
+    for k in range(nx):
+        s += cR[slot, e, k] * x[k]
+    return s
+
+
+@njit(cache=True)
+def _root_num(Fd, y_old, t, h, slot, e, cR, n, ekind, edata, edelays, x, zin, wtmp,
+              shift, lo, hi, flo, fhi):
+    """Root of ``event_e(dense output(s)) + shift`` in [lo, hi] (``flo > 0 >= fhi``):
+    regula falsi with the Illinois modification, bisection safeguard; to 1e-14 s."""
+    side = 0
+    for _ in range(200):
+        if (hi - lo) * h <= 1e-14:
+            break
+        s = hi - fhi * (hi - lo) / (fhi - flo) if fhi != flo else 0.5 * (lo + hi)
+        if not (lo < s < hi):
+            s = 0.5 * (lo + hi)
+        _dense_eval(Fd, y_old, s, wtmp)
+        f = _event_value_num(t + s * h, wtmp, slot, e, cR, n, ekind, edata, edelays, x,
+                             zin) + shift
+        if f > 0.0:
+            lo = s
+            flo = f
+            if side == -1:
+                fhi *= 0.5
+            side = -1
+        else:
+            hi = s
+            fhi = f
+            if side == 1:
+                flo *= 0.5
+            side = 1
+        if f == 0.0:
+            return s
+    return hi
+
+
+@njit(cache=True)
+def solve_numerical(X, Wm, G, fs, fk, cd, lay, ekind, edata, edelays, RA, RB, RC, RE3, RE5,
+                    RD, t0, t1, y0, dt_out, rtol, atol, max_step, tol_e, max_events,
+                    max_steps, max_chatter, chatter_window):
+    """Event-driven solve with a compiled DOP853 (scipy's tableau ``RA, RB, RC, RE3, RE5,
+    RD`` and step control, step for step) between events.
+
+    The integrated state is ``[q, v, W_track, W_friction, W_viscous]`` (the works ride along
+    but do not enter the error norm). Each accepted step's dense output (7th order) is sampled
+    at 8 points per event function; the first sign change (of an armed function, or an unarmed
+    one going below minus its tolerance) is refined by regula falsi on the dense output to
+    1e-14 s. A sampled minimum near zero is checked by golden-section search (two roots between
+    samples). Mode logic, restart guard and Zeno guard as in `solve_expm`. While an element
+    sticks, every accepted step is projected back onto ``g_S = 0`` (the Runge-Kutta update keeps
+    ``g_S`` constant up to the quadrature error of the input acceleration).
+
+    Returns rows (t, [q, v, works], mode, is_event), events, counters ``[steps, events, stick,
+    slip, modes built, 0, mode selections, rejected, nfev]``, status, last t.
+    """
+    n = lay[0]
+    m = lay[1]
+    r = lay[2]
+    nx = lay[5]
+    n2 = 2 * n
+    ny = n2 + 3
+    nev_max = max(2 * m, 1)
+    mm = max(m, 1)
+    nst = RB.size  # 12 stages
+    keys = -np.ones(N_SLOTS, np.int64)
+    nextslot = np.zeros(1, np.int64)
+    cA = np.zeros((1, 1, 1))
+    cEJ = np.zeros((1, 1, 1))
+    cY = np.zeros((1, 1, 1, 1))
+    cF = np.empty((N_SLOTS, mm, nx))
+    cAcc = np.empty((N_SLOTS, n, nx))
+    cR = np.empty((N_SLOTS, nev_max, nx))
+    cdR = np.empty((N_SLOTS, nev_max, nx))
+    cinfo = np.zeros((N_SLOTS, nev_max, 2), np.int64)
+    cnev = np.zeros(N_SLOTS, np.int64)
+    cnsub = np.ones(N_SLOTS, np.int64)
+    cJ = np.ones(N_SLOTS, np.int64)
+    cGi = np.empty((N_SLOTS, mm, mm))
+    crho = np.zeros(N_SLOTS)
+    fbw = np.zeros((5, mm))
+    ibw = np.zeros((4, mm), np.int64)
+    Gw = np.zeros((mm, mm))
+    Fw = np.zeros(mm)
+    x = np.empty(nx)
+    zin = np.empty(3 * r)
+    Kst = np.empty((RA.shape[0], ny))
+    Fd = np.empty((7, ny))
+    y = np.empty(ny)
+    ynew = np.empty(ny)
+    ytmp = np.empty(ny)
+    wtmp = np.empty(ny)
+    ystart = np.empty(ny)
+    tstep = t0
+    hstep = 1.0
+    fa = np.zeros(nev_max)
+    fbv = np.zeros(nev_max)
+    smp = np.zeros((nev_max, 9))
+    armed = np.zeros(nev_max, np.bool_)
+    etol = np.zeros(nev_max)
+    mode = np.zeros(mm, np.int8)
+    mode_new = np.zeros(mm, np.int8)
+    fired = np.zeros(mm, np.int64)
+    span = t1 - t0
+    nfull = int(math.floor(span / dt_out * (1.0 + 1e-12)))
+    if t0 + nfull * dt_out > t1:
+        nfull -= 1
+    nint = nfull if t0 + nfull * dt_out >= t1 - 1e-9 * dt_out else nfull + 1
+    if nint < 1:
+        nint = 1
+    cap = nint + 64
+    ts = np.empty(cap)
+    ys = np.empty((cap, ny))
+    ms = np.empty((cap, mm), np.int8)
+    isev = np.zeros(cap, np.bool_)
+    ecap = 64
+    ev_t = np.empty(ecap)
+    ev_j = np.empty(ecap, np.int64)
+    ev_k = np.empty(ecap, np.int64)
+    counts = np.zeros(9, np.int64)
+    status = STATUS_SUCCESS
+    exponent = -1.0 / 8.0  # error estimator of order 7
+
+    t = t0
+    for i in range(n2):
+        y[i] = y0[i]
+    for i in range(n2, ny):
+        y[i] = 0.0
+    _fill_x(1, t, y, n, cA[0], ekind, edata, edelays, zin, x)
+    for j in range(m):
+        g = 0.0
+        for k in range(nx):
+            g += X[n + j, k] * x[k]
+        mode[j] = 0 if abs(g) <= tol_e[0] else (1 if g > 0 else -1)
+        fired[j] = FIRED_NONE
+    select_modes(x, mode, fired, X, G, fs, fk, lay, mode_new, fbw, ibw, Gw, Fw)
+    counts[6] += 1
+    for j in range(m):
+        mode[j] = mode_new[j]
+    slot, found = find_slot(mode_code(mode[:m]), keys, nextslot)
+    build_mode(mode, X, Wm, G, fs, fk, lay, cA[0], dt_out, 0, slot,
+               cA, cEJ, cY, cF, cAcc, cR, cdR, cinfo, cnev, cnsub, cJ, cGi, crho)
+    counts[4] += 1
+    project_stuck(x, slot, mode, X, Wm, cGi, lay, Fw)
+    for i in range(n2):
+        y[i] = x[i]
+    nev = cnev[slot]
+    for e in range(nev):
+        typ = cinfo[slot, e, 1]
+        etol[e] = tol_e[0] if typ == 0 else tol_e[m + cinfo[slot, e, 0]]
+        fa[e] = _dot(cR, slot, e, x)
+        armed[e] = fa[e] > etol[e]
+    ts[0] = t
+    for i in range(ny):
+        ys[0, i] = y[i]
+    for j in range(mm):
+        ms[0, j] = mode[j]
+    nrow = 1
+    kg = 0
+    n_events = 0
+    n_steps = 0
+    n_rej = 0
+    nfev = 0
+    chatter = 0
+    t_last_event = -np.inf
+    h_abs = -1.0  # select the initial step at every (re)start
+    while True:
+        # ---- (re)start in the current mode: f(t, y), initial step (scipy select_initial_step)
+        _rhs_num(t, y, slot, X, cAcc, cF, cd, lay, mode, ekind, edata, edelays, x, zin,
+                 Kst, 0)
+        nfev += 1
+        if h_abs <= 0.0:
+            d0 = 0.0
+            d1 = 0.0
+            for i in range(n2):
+                sc = atol + abs(y[i]) * rtol
+                d0 += (y[i] / sc) ** 2
+                d1 += (Kst[0, i] / sc) ** 2
+            d0 = math.sqrt(d0 / n2)
+            d1 = math.sqrt(d1 / n2)
+            h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
+            h0 = min(h0, t1 - t)
+            for i in range(ny):
+                ytmp[i] = y[i] + h0 * Kst[0, i]
+            _rhs_num(t + h0, ytmp, slot, X, cAcc, cF, cd, lay, mode, ekind, edata, edelays,
+                     x, zin, Kst, 1)
+            nfev += 1
+            d2 = 0.0
+            for i in range(n2):
+                sc = atol + abs(y[i]) * rtol
+                d2 += ((Kst[1, i] - Kst[0, i]) / sc) ** 2
+            d2 = math.sqrt(d2 / n2) / h0
+            if d1 <= 1e-15 and d2 <= 1e-15:
+                h1 = max(1e-6, h0 * 1e-3)
+            else:
+                h1 = (0.01 / max(d1, d2)) ** (1.0 / 8.0)
+            h_abs = min(100.0 * h0, h1, t1 - t, max_step)
+        event = False
+        while t < t1:
+            if n_steps >= max_steps:
+                status = STATUS_MAX_STEPS
+                break
+            min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
+            if h_abs > max_step:
+                h_abs = max_step
+            elif h_abs < min_step:
+                h_abs = min_step
+            rejected = False
+            while True:
+                if h_abs < min_step:
+                    status = STATUS_STEP_TOO_SMALL
+                    break
+                t_new = min(t + h_abs, t1)
+                h = t_new - t
+                h_abs = h
+                for s in range(1, nst):
+                    for i in range(ny):
+                        acc = 0.0
+                        for j in range(s):
+                            acc += RA[s, j] * Kst[j, i]
+                        ytmp[i] = y[i] + h * acc
+                    _rhs_num(t + RC[s] * h, ytmp, slot, X, cAcc, cF, cd, lay, mode, ekind,
+                             edata, edelays, x, zin, Kst, s)
+                for i in range(ny):
+                    acc = 0.0
+                    for j in range(nst):
+                        acc += RB[j] * Kst[j, i]
+                    ynew[i] = y[i] + h * acc
+                _rhs_num(t + h, ynew, slot, X, cAcc, cF, cd, lay, mode, ekind, edata,
+                         edelays, x, zin, Kst, nst)
+                nfev += nst
+                # scipy DOP853._estimate_error_norm (mechanical state only)
+                e5 = 0.0
+                e3 = 0.0
+                for i in range(n2):
+                    sc = atol + max(abs(y[i]), abs(ynew[i])) * rtol
+                    a5 = 0.0
+                    a3 = 0.0
+                    for j in range(nst + 1):
+                        a5 += RE5[j] * Kst[j, i]
+                        a3 += RE3[j] * Kst[j, i]
+                    e5 += (a5 / sc) ** 2
+                    e3 += (a3 / sc) ** 2
+                if e5 == 0.0 and e3 == 0.0:
+                    error_norm = 0.0
+                else:
+                    error_norm = h * e5 / math.sqrt((e5 + 0.01 * e3) * n2)
+                if error_norm < 1.0:
+                    if error_norm == 0.0:
+                        factor = 10.0
+                    else:
+                        factor = min(10.0, 0.9 * error_norm ** exponent)
+                    if rejected:
+                        factor = min(1.0, factor)
+                    h_abs *= factor
+                    break
+                if error_norm != error_norm:
+                    h_abs *= 0.2
+                else:
+                    h_abs *= max(0.2, 0.9 * error_norm ** exponent)
+                rejected = True
+                n_rej += 1
+            if status != STATUS_SUCCESS:
+                break
+            n_steps += 1
+            # dense output (scipy DOP853._dense_output_impl)
+            for s in range(nst + 1, RA.shape[0]):
+                for i in range(ny):
+                    acc = 0.0
+                    for j in range(s):
+                        acc += RA[s, j] * Kst[j, i]
+                    ytmp[i] = y[i] + h * acc
+                _rhs_num(t + RC[s] * h, ytmp, slot, X, cAcc, cF, cd, lay, mode, ekind,
+                         edata, edelays, x, zin, Kst, s)
+            nfev += RA.shape[0] - nst - 1
+            for i in range(ny):
+                dy = ynew[i] - y[i]
+                Fd[0, i] = dy
+                Fd[1, i] = h * Kst[0, i] - dy
+                Fd[2, i] = 2.0 * dy - h * (Kst[nst, i] + Kst[0, i])
+                for rr in range(4):
+                    acc = 0.0
+                    for j in range(RA.shape[0]):
+                        acc += RD[rr, j] * Kst[j, i]
+                    Fd[3 + rr, i] = h * acc
+            # events: sample every function at 8 points of the step
+            sig = -1.0
+            for e in range(nev):
+                smp[e, 0] = fa[e]
+            for q_ in range(1, 9):
+                sq = q_ / 8.0
+                if q_ == 8:
+                    for i in range(ny):
+                        wtmp[i] = ynew[i]
+                else:
+                    _dense_eval(Fd, y, sq, wtmp)
+                for e in range(nev):
+                    smp[e, q_] = _event_value_num(t + sq * h, wtmp, slot, e, cR, n, ekind,
+                                                  edata, edelays, x, zin)
+            for e in range(nev):
+                arm_e = armed[e]
+                found_e = False
+                for q_ in range(1, 9):
+                    if arm_e:
+                        hit = smp[e, q_] <= 0.0
+                        shift = 0.0
+                    else:
+                        hit = smp[e, q_] <= -etol[e]
+                        shift = etol[e]
+                        if smp[e, q_] > etol[e]:
+                            arm_e = True  # armed from this sample on
+                    if hit:
+                        lo = (q_ - 1) / 8.0
+                        rt = _root_num(Fd, y, t, h, slot, e, cR, n, ekind, edata, edelays, x,
+                                       zin, wtmp, shift, lo, q_ / 8.0, smp[e, q_ - 1] + shift,
+                                       smp[e, q_] + shift)
+                        if sig < 0.0 or rt < sig:
+                            sig = rt
+                        found_e = True
+                        break
+                if not found_e and arm_e:
+                    # a sampled minimum close to zero: golden-section search for a dip below
+                    qm = 1
+                    for q_ in range(1, 8):
+                        if smp[e, q_] < smp[e, qm]:
+                            qm = q_
+                    scale = 0.0
+                    for q_ in range(9):
+                        scale = max(scale, abs(smp[e, q_]))
+                    if smp[e, qm] < smp[e, qm - 1] and smp[e, qm] < smp[e, qm + 1] \
+                            and smp[e, qm] < 1e-2 * scale:
+                        a_ = (qm - 1) / 8.0
+                        b_ = (qm + 1) / 8.0
+                        gr = 0.6180339887498949
+                        c_ = b_ - gr * (b_ - a_)
+                        d_ = a_ + gr * (b_ - a_)
+                        fmin = smp[e, qm]
+                        smin = qm / 8.0
+                        for _ in range(60):
+                            _dense_eval(Fd, y, c_, wtmp)
+                            fc = _event_value_num(t + c_ * h, wtmp, slot, e, cR, n, ekind,
+                                                  edata, edelays, x, zin)
+                            _dense_eval(Fd, y, d_, wtmp)
+                            fd_ = _event_value_num(t + d_ * h, wtmp, slot, e, cR, n, ekind,
+                                                   edata, edelays, x, zin)
+                            if fc < fd_:
+                                b_ = d_
+                                if fc < fmin:
+                                    fmin = fc
+                                    smin = c_
+                            else:
+                                a_ = c_
+                                if fd_ < fmin:
+                                    fmin = fd_
+                                    smin = d_
+                            if fmin <= 0.0 or (b_ - a_) * h < 1e-12:
+                                break
+                            c_ = b_ - gr * (b_ - a_)
+                            d_ = a_ + gr * (b_ - a_)
+                        if fmin <= 0.0:
+                            lo = (qm - 1) / 8.0
+                            rt = _root_num(Fd, y, t, h, slot, e, cR, n, ekind, edata, edelays,
+                                           x, zin, wtmp, 0.0, lo, smin, smp[e, qm - 1], fmin)
+                            if sig < 0.0 or rt < sig:
+                                sig = rt
+            te = t_new
+            if sig >= 0.0:
+                te = min(t + sig * h, t_new)
+            # output rows up to te
+            while kg < nint:
+                tg = _gridtime(kg + 1, nint, t0, t1, dt_out)
+                if tg > te:
+                    break
+                if nrow + 4 >= cap:
+                    cap *= 2
+                    ts, ys, ms, isev = _grow_rows(ts, ys, ms, isev, nrow, cap)
+                if tg >= t_new:
+                    for i in range(ny):
+                        ys[nrow, i] = ynew[i]
+                else:
+                    _dense_eval(Fd, y, (tg - t) / h, wtmp)
+                    for i in range(ny):
+                        ys[nrow, i] = wtmp[i]
+                ts[nrow] = tg
+                for j in range(mm):
+                    ms[nrow, j] = mode[j]
+                isev[nrow] = False
+                nrow += 1
+                kg += 1
+            if sig < 0.0:
+                t = t_new
+                for i in range(ny):
+                    y[i] = ynew[i]
+                    Kst[0, i] = Kst[nst, i]
+                for e in range(nev):
+                    fa[e] = smp[e, 8]
+                    for q_ in range(1, 9):
+                        if smp[e, q_] > etol[e]:
+                            armed[e] = True
+                if any_stuck(mode, m):
+                    # back onto g_S = 0, and f(t, y) again for the next step
+                    _fill_x(1, t, y, n, cA[0], ekind, edata, edelays, zin, x)
+                    project_stuck(x, slot, mode, X, Wm, cGi, lay, Fw)
+                    for i in range(n2):
+                        y[i] = x[i]
+                    _rhs_num(t, y, slot, X, cAcc, cF, cd, lay, mode, ekind, edata, edelays,
+                             x, zin, Kst, 0)
+                    nfev += 1
+                continue
+            # ---- an event at te
+            event = True
+            if te >= t_new:
+                for i in range(ny):
+                    wtmp[i] = ynew[i]
+            else:
+                _dense_eval(Fd, y, sig, wtmp)
+            tstep = t
+            hstep = h
+            for i in range(ny):
+                ystart[i] = y[i]
+            t = te
+            for i in range(ny):
+                y[i] = wtmp[i]
+            break
+        if status != STATUS_SUCCESS or not event:
+            break
+        # mode selection at t (y: the state there)
+        # which functions fire together: as in `solve_expm` (an armed one within its tolerance,
+        # or crossing zero within 1e-11 s on this step's dense output)
+        s2 = min(1.0, (t + 1e-11 - tstep) / hstep)
+        _dense_eval(Fd, ystart, s2, wtmp)
+        for j in range(m):
+            fired[j] = FIRED_NONE
+        for e in range(nev):
+            v2 = _event_value_num(tstep + s2 * hstep, wtmp, slot, e, cR, n, ekind, edata,
+                                  edelays, x, zin)
+            _fill_x(1, t, y, n, cA[0], ekind, edata, edelays, zin, x)
+            v = _dot(cR, slot, e, x)
+            fire = False
+            if armed[e] or v > etol[e]:
+                fire = v <= etol[e] or v2 <= 0.0
+            else:
+                fire = v <= -etol[e]
+            if fire:
+                j = cinfo[slot, e, 0]
+                typ = cinfo[slot, e, 1]
+                fired[j] = FIRED_ZERO if typ == 0 else (FIRED_UP if typ > 0 else FIRED_DOWN)
+        _fill_x(1, t, y, n, cA[0], ekind, edata, edelays, zin, x)
+        if nrow + 4 >= cap:
+            cap *= 2
+            ts, ys, ms, isev = _grow_rows(ts, ys, ms, isev, nrow, cap)
+        ts[nrow] = t
+        for i in range(ny):
+            ys[nrow, i] = y[i]
+        for j in range(mm):
+            ms[nrow, j] = mode[j]
+        isev[nrow] = True
+        nrow += 1
+        select_modes(x, mode, fired, X, G, fs, fk, lay, mode_new, fbw, ibw, Gw, Fw)
+        counts[6] += 1
+        if t - t_last_event <= chatter_window * max(1.0, abs(t)):
+            chatter += 1
+        else:
+            chatter = 0
+        t_last_event = t
+        if chatter >= max_chatter:
+            status = STATUS_CHATTERING
+            break
+        nsw = 0
+        for j in range(m):
+            if mode_new[j] != mode[j]:
+                nsw += 1
+        if n_events + nsw > max_events:
+            status = STATUS_MAX_EVENTS
+            break
+        for j in range(m):
+            if mode_new[j] != mode[j]:
+                if n_events == ecap:
+                    ecap *= 2
+                    ev_t, ev_j, ev_k = _grow_events(ev_t, ev_j, ev_k, n_events, ecap)
+                ev_t[n_events] = t
+                ev_j[n_events] = j
+                if mode_new[j] == 0:
+                    ev_k[n_events] = KIND_STICK
+                    counts[2] += 1
+                else:
+                    ev_k[n_events] = KIND_SLIP
+                    counts[3] += 1
+                n_events += 1
+                mode[j] = mode_new[j]
+        if nsw > 0:
+            slot, found = find_slot(mode_code(mode[:m]), keys, nextslot)
+            if not found:
+                build_mode(mode, X, Wm, G, fs, fk, lay, cA[0], dt_out, 0, slot,
+                           cA, cEJ, cY, cF, cAcc, cR, cdR, cinfo, cnev, cnsub, cJ, cGi, crho)
+                counts[4] += 1
+            project_stuck(x, slot, mode, X, Wm, cGi, lay, Fw)
+            for i in range(n2):
+                y[i] = x[i]
+            ts[nrow] = t
+            for i in range(ny):
+                ys[nrow, i] = y[i]
+            for j in range(mm):
+                ms[nrow, j] = mode[j]
+            isev[nrow] = True
+            nrow += 1
+        else:
+            nrow -= 1
+            isev[nrow] = False
+        nev = cnev[slot]
+        for e in range(nev):
+            typ = cinfo[slot, e, 1]
+            etol[e] = tol_e[0] if typ == 0 else tol_e[m + cinfo[slot, e, 0]]
+            fa[e] = _dot(cR, slot, e, x)
+            armed[e] = fa[e] > etol[e]
+        if t >= t1:
+            break
+    counts[0] = n_steps
+    counts[1] = n_events
+    counts[7] = n_rej
+    counts[8] = nfev
+    return (ts[:nrow], ys[:nrow], ms[:nrow, :m], isev[:nrow], ev_t[:n_events],
+            ev_j[:n_events], ev_k[:n_events], counts, status, t)
+
+
+@njit(cache=True)
+def any_stuck(mode, m):
+    for j in range(m):
+        if mode[j] == 0:
+            return True
+    return False

@@ -143,12 +143,9 @@ def _tolerances(system, excitation, t0, t1, y0) -> np.ndarray:
     track's, or ``1/(t1 - t0)``).
     """
     m, n = system.n_friction, system.n_dof
-    lam = np.linalg.eigvals(system.Minv @ system.K).real if n else np.zeros(1)
-    w_c = max(math.sqrt(max(float(lam.max(initial=0.0)), 0.0)), 1.0 / (t1 - t0))
-    v_track = 0.0
+    w_c = _omega_c(system, excitation, t0, t1)
     if isinstance(excitation, Harmonic | HarmonicSum):
         v_track = sum(abs(h.amplitude) * h.omega for h in excitation.terms)
-        w_c = max(w_c, max(h.omega for h in excitation.terms))
     else:
         tt, xx = excitation.t, excitation.x
         v_track = float(np.max(np.abs(np.diff(xx) / np.diff(tt))))
@@ -158,6 +155,16 @@ def _tolerances(system, excitation, t0, t1, y0) -> np.ndarray:
     tol[:] = ZERO_TOL * vscale
     tol[m:2 * m] = ZERO_TOL * system.fs_max
     return tol
+
+
+def _omega_c(system, excitation, t0, t1) -> float:
+    """Highest undamped natural frequency of the friction-free structure, or the highest track
+    harmonic, or ``1 / (t1 - t0)`` (rad/s)."""
+    lam = np.linalg.eigvals(system.Minv @ system.K).real
+    w_c = max(math.sqrt(max(float(lam.max(initial=0.0)), 0.0)), 1.0 / (t1 - t0))
+    if isinstance(excitation, Harmonic | HarmonicSum):
+        w_c = max(w_c, max(h.omega for h in excitation.terms))
+    return w_c
 
 
 def _base_arrays(system):
@@ -188,17 +195,59 @@ def _run_expm(system, excitation, treatment, t0, t1, y0, dt_out, max_events, max
     from ..simulate import kernel_excitation
 
     ekind, edata, edelays = kernel_excitation(system, excitation)
-    u, du, acc, vrel, Ff, works = EK.evaluate_rows_exact(
-        0, X, Wm, G, fs, fk, cd, lay, Abase, ekind, edata, edelays, ts, ys, ms, True)
+    u, du, acc, vrel, Ff, _ = EK.evaluate_rows_exact(
+        0, X, Wm, G, fs, fk, cd, lay, Abase, ekind, edata, edelays, ts, ys, ms, False)
+
+    def works():  # on first access of Result.work (exact integrals over every row interval)
+        return EK.evaluate_rows_exact(0, X, Wm, G, fs, fk, cd, lay, Abase, ekind, edata,
+                                      edelays, ts, ys, ms, True)[5]
+
     return _result(system, excitation, treatment, "expm", ts, ys, ms, isev, ev_t, ev_j, ev_k,
                    counts, status, t_stop, wall, u, du, acc, vrel, Ff, works, 0,
                    {"propagation": "expm", "dt_out": dt_out}, raise_on_failure, t1,
                    max_chatter, chatter_window)
 
 
+def _dop853_tableau():
+    """scipy's DOP853 coefficients (Hairer's dop853.f): ``A`` (16, 16) including the three
+    extra stages of the dense output, ``B`` (12), ``C`` (16), ``E3``/``E5`` (13), ``D`` (4, 16)."""
+    from scipy.integrate._ivp import dop853_coefficients as dc
+
+    c = lambda a: np.array(a, dtype=float, order="C")  # noqa: E731
+    return (c(dc.A), c(dc.B), c(dc.C[:dc.N_STAGES_EXTENDED]), c(dc.E3), c(dc.E5), c(dc.D))
+
+
 def _run_numerical(system, excitation, treatment, t0, t1, y0, dt_out, rtol, atol, max_events,
                    max_steps, raise_on_failure, max_chatter, chatter_window):
-    raise NotImplementedError
+    from ..simulate import kernel_excitation
+
+    X, Abase, lay = inputs_layout(system)
+    Wm, G, fs, fk, cd = _base_arrays(system)
+    tol = _tolerances(system, excitation, t0, t1, y0)
+    ekind, edata, edelays = kernel_excitation(system, excitation)
+    tab = _dop853_tableau()
+    # the dense output is sampled at 8 points per step for sign changes: keep a step below
+    # 1/2 rad of the fastest undamped mode (or track harmonic), like the expm grid
+    max_step = min(EK.H_RHO / _omega_c(system, excitation, t0, t1), t1 - t0)
+    args = (X, Wm, G, fs, fk, cd, lay, ekind, edata, edelays) + tab
+    if "numerical" not in _WARM:
+        EK.solve_numerical(*args, t0, t1, y0, dt_out, rtol, atol, max_step, tol, max_events, 1,
+                           max_chatter, chatter_window)
+        _WARM.add("numerical")
+    tic = time.perf_counter()
+    ts, ys, ms, isev, ev_t, ev_j, ev_k, counts, status, t_stop = EK.solve_numerical(
+        *args, t0, t1, y0, dt_out, rtol, atol, max_step, tol, max_events, max_steps,
+        max_chatter, chatter_window)
+    wall = time.perf_counter() - tic
+    n = system.n_dof
+    u, du, acc, vrel, Ff, _ = EK.evaluate_rows_exact(
+        1, X, Wm, G, fs, fk, cd, lay, Abase, ekind, edata, edelays, ts, ys, ms, False)
+    works = np.ascontiguousarray(ys[:, 2 * n:2 * n + 3])
+    return _result(system, excitation, treatment, "dop853", ts, ys[:, :2 * n], ms, isev, ev_t,
+                   ev_j, ev_k, counts, status, t_stop, wall, u, du, acc, vrel, Ff, works,
+                   int(counts[8]), {"propagation": "numerical", "dt_out": dt_out,
+                                    "rtol": rtol, "atol": atol},
+                   raise_on_failure, t1, max_chatter, chatter_window)
 
 
 def _result(system, excitation, treatment, integrator, ts, ys, ms, isev, ev_t, ev_j, ev_k,

@@ -121,6 +121,7 @@ def main() -> None:
     import stickslip
     from stickslip.sweep import open_sweep
 
+    load0 = os.getloadavg()
     rows = []
     tmp = Path(tempfile.mkdtemp(prefix="bench_sweep."))
     grid = ["--amplitudes", "0.002,0.02", "--omega-min", "1", "--omega-max", "100",
@@ -181,7 +182,9 @@ def main() -> None:
                      "target <= 120 s"))
 
     print(f"\nstickslip {stickslip.__version__}, {os.cpu_count()} CPUs, Python "
-          f"{sys.version.split()[0]}; outputs in {tmp}")
+          f"{sys.version.split()[0]}; load average before {load0[0]:.2f}, after "
+          f"{os.getloadavg()[0]:.2f} (other work on the machine inflates every time); "
+          f"outputs in {tmp}")
     print(f"{'what':<58}{'points':>8}{'time':>12}  note")
     for what, n, t, note in rows:
         unit = "" if "not s" in note else " s"

@@ -340,21 +340,24 @@ def compare(amplitude, omega, t_end, treatments, eta, C, rtol, atol, integrator,
 @click.option("--min-time", type=float, default=0.01, show_default=True,
               help="Fig. 8 timing: repeat a point's solve until this many seconds are timed "
                    "(median).")
+@click.option("--timing-workers", type=int, default=1, show_default=True,
+              help="Local processes of the Fig. 8 timing sweep (1: the most faithful timings).")
 @click.option("--fresh", is_flag=True, help="Recompute the sweeps (ignore their journals).")
 @_with_engine_options
-def reproduce(out, n_omega, n_omega_study, min_time, fresh, workers, scheduler, dask_workers,
-              quiet) -> None:
+def reproduce(out, n_omega, n_omega_study, min_time, timing_workers, fresh, workers, scheduler,
+              dask_workers, quiet) -> None:
     """Reproduce the seed paper: Figures 2-8, its eta and C studies, and a report.
 
     Example: stickslip reproduce --out repro   (then open repro/report.html)
     """
     from .study import reproduce as run
 
-    _check_flags(counts=[("--n-omega", n_omega), ("--n-omega-study", n_omega_study)])
+    _check_flags(counts=[("--n-omega", n_omega), ("--n-omega-study", n_omega_study),
+                         ("--timing-workers", timing_workers)])
     if min_time < 0:
         raise ModelError(f"`--min-time` ({min_time}) must be >= 0 (seconds of timed solve).")
     res = run(out, n_omega=n_omega, n_omega_study=n_omega_study, min_time_s=min_time,
-              resume=not fresh, engine=_engine(workers, scheduler, dask_workers),
+              timing_workers=timing_workers, resume=not fresh, engine=_engine(workers, scheduler, dask_workers),
               progress=not quiet)
     click.echo(res.summary())
 

@@ -518,6 +518,7 @@ def reproduce(
     n_omega: int = 500,
     n_omega_study: int = 40,
     engine=None,
+    timing_workers: int = 1,
     progress: bool = True,
     min_time_s: float = 0.01,
     resume: bool = True,
@@ -533,7 +534,12 @@ def reproduce(
     n_omega_study : int
         Frequencies of the η-study sweep (``min(n_omega, n_omega_study)``).
     engine : Processes or Dask, optional
-        Where the sweeps run (default: local processes, all cores).
+        Where the η-study sweep runs (default: local processes, all cores).
+    timing_workers : int
+        Local processes of the Fig. 8 timing sweep (default 1). One process gives the most
+        faithful wall times: on this project's 2-vCPU machine, two concurrent workers made the
+        95th percentile of the time per RHS evaluation 2.2x (tanh) to 2.6x (Karnopp) its
+        median, against 1.1x in one process, for a 1.5x faster sweep.
     progress : bool
         Progress bars on stderr.
     min_time_s : float
@@ -558,6 +564,9 @@ def reproduce(
         raise ModelError(f"`out` ({str(out)!r}) is not writable: choose another directory.")
     if isinstance(n_omega, bool) or not isinstance(n_omega, int) or n_omega < 2:
         raise ModelError(f"`n_omega` ({n_omega!r}) must be an integer >= 2.")
+    if isinstance(timing_workers, bool) or not isinstance(timing_workers, int) \
+            or timing_workers < 1:
+        raise ModelError(f"`timing_workers` ({timing_workers!r}) must be a positive integer.")
     if isinstance(n_omega_study, bool) or not isinstance(n_omega_study, int) or n_omega_study < 2:
         raise ModelError(f"`n_omega_study` ({n_omega_study!r}) must be an integer >= 2.")
     engine = Processes() if engine is None else engine
@@ -598,8 +607,9 @@ def reproduce(
     # way (Stats.wall_time_s, record=False, median of repeated solves for the cheap points)
     om = omega_grid(1.0, 100.0, n_omega)
     ds8 = sweep(om, (0.002, 0.02), ("tanh", "karnopp"), t_end=sc["t_end"], C=sc["C"],
-                eta=sc["eta"], record=False, min_time_s=min_time_s, engine=engine,
-                out=outdir / "fig8_sweep.nc", resume=resume, progress=progress)
+                eta=sc["eta"], record=False, min_time_s=min_time_s,
+                engine=Processes(timing_workers), out=outdir / "fig8_sweep.nc", resume=resume,
+                progress=progress)
     files["fig8_sweep.nc"] = outdir / "fig8_sweep.nc"
     t0 = lap(f"Fig. 8 sweep ({ds8.attrs['n_points']} points, "
              f"{ds8.attrs['n_computed']} computed)", t0)
@@ -646,7 +656,7 @@ def reproduce(
     # the report
     summary8 = _fig8_summary(ds8)
     doc = _report(cmp_, ds8, dse, summary8, eta_rows, c_rows, ref_label, has_exact, timings,
-                  engine, n_omega)
+                  engine, n_omega, timing_workers)
     elapsed = time.perf_counter() - tic
     doc.p(f"The whole job took {elapsed:.1f} s of wall time on this machine "
           f"({platform.processor() or platform.machine()}, {os.cpu_count()} CPUs).")
@@ -714,7 +724,9 @@ def _fig8_summary(ds) -> list[dict]:
 
 
 def _report(cmp_, ds8, dse, summary8, eta_rows, c_rows, ref_label, has_exact, timings,
-            engine, n_omega) -> _Doc:
+            engine, n_omega, timing_workers) -> _Doc:
+    from .sweep import Processes
+
     import numba
     import scipy
 
@@ -730,8 +742,8 @@ def _report(cmp_, ds8, dse, summary8, eta_rows, c_rows, ref_label, has_exact, ti
         "with the consistent stick forces) and, where available, the exact event-driven "
         "Coulomb model the seed could not afford.")
     d.p(f"Software: stickslip {_version()}, numpy {np.__version__}, scipy {scipy.__version__}, "
-        f"numba {numba.__version__}, Python {platform.python_version()}; sweeps on "
-        f"{engine.describe()}.")
+        f"numba {numba.__version__}, Python {platform.python_version()}; Fig. 8 timing sweep "
+        f"on {Processes(timing_workers).describe()}, η-study sweep on {engine.describe()}.")
 
     d.h(2, "1. The seed's comparison criteria (§3.4) at its Fig. 2-6 case")
     header, body = cmp_._cells()
@@ -761,8 +773,10 @@ def _report(cmp_, ds8, dse, summary8, eta_rows, c_rows, ref_label, has_exact, ti
         f"(`Stats.wall_time_s`: the compiled solve only), each the median of repeated solves "
         f"until {ds8.attrs.get('min_time_s', 0):g} s of timed solve had accumulated "
         f"(n_timed in fig8_sweep.nc), runs recorded without step history (record=False), the two "
-        "treatments of one (A, ω) back to back in one process. Wall times depend on the machine "
-        "and its load; the RHS-evaluation ratio does not.")
+        "treatments of one (A, ω) back to back, in "
+        f"{Processes(timing_workers).describe()} (concurrent workers on shared cores inflate "
+        "the tails of the timings). Wall times depend on the machine and its load; the "
+        "RHS-evaluation ratio does not.")
     head = ["A [mm]", "failed points", "time ratio min", "median", "max", "nfev ratio min",
             "median", "max", "min nfev ratio, ω ≤ 2", "max nfev ratio, ω ≥ 20"]
     body = [[_fmt(r["amplitude_m"] * 1e3), str(r["n_failed"]), _fmt(r["time_ratio_min"]),
@@ -821,6 +835,10 @@ def _report(cmp_, ds8, dse, summary8, eta_rows, c_rows, ref_label, has_exact, ti
         "comparable in kind, and the RHS-evaluation ratio is machine-independent.",
         "A regularized element counts as stuck while |Ff| < 0.99 FslipMax (it never truly "
         "sticks: see its creep velocity).",
+        "Without viscous damping, Coulomb friction cannot bound the response at the "
+        "resonances once the stages slip: near 10.6 rad/s at A = 20 mm, max |y2| grows to "
+        "tens of centimetres within the 10 s (see the η-study figure); the seed's 10 s runs "
+        "include this growth.",
         "Timings of this run: " + "; ".join(f"{k}: {v:.1f} s" for k, v in timings.items()),
     ])
     return d

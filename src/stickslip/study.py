@@ -553,7 +553,7 @@ def reproduce(
     Reproduction
     """
     from . import plotting as P
-    from .sweep import Processes, omega_grid, sweep
+    from .sweep import Processes, omega_grid, readable, sweep
 
     tic = time.perf_counter()
     outdir = Path(out)
@@ -665,16 +665,19 @@ def reproduce(
     with atomic_write(outdir / "report.md") as tmp:
         Path(tmp).write_text(doc.markdown(), encoding="utf-8")
     files["report.md"] = outdir / "report.md"
+    readable(outdir / "report.md")
     with atomic_write(outdir / "report.html") as tmp:
         Path(tmp).write_text(doc.html("stickslip: reproduction of Oprea et al. 2025", outdir),
                              encoding="utf-8")
     files["report.html"] = outdir / "report.html"
+    readable(outdir / "report.html")
     study = {"comparison": cmp_.to_dict(), "fig8_summary": summary8, "eta_study": eta_rows,
              "C_study": c_rows, "reference": ref_label, "timings_s": timings,
              "elapsed_s": elapsed}
     with atomic_write(outdir / "study.json") as tmp:
         Path(tmp).write_text(json.dumps(_jsonable(study), indent=2), encoding="utf-8")
     files["study.json"] = outdir / "study.json"
+    readable(outdir / "study.json")
     return Reproduction(out=outdir, files=files, comparison=cmp_, fig8=ds8,
                         elapsed_s=time.perf_counter() - tic, timings=timings)
 
@@ -818,7 +821,8 @@ def _report(cmp_, ds8, dse, summary8, eta_rows, c_rows, ref_label, has_exact, ti
             "propagation between events) is the reference; the error rows of the table in "
             "section 1 and the last columns of the η and C tables are measured against it.")
         er = [r for r in cmp_.rows if r.criterion == "error against Exact"]
-        d.table(["criterion", "quantity", "unit"] + list(cmp_.treatments),
+        d.table(["criterion", "quantity", "unit"] + [_TREATMENT_HEAD.get(t, t)
+                                                      for t in cmp_.treatments],
                 [[r.criterion, r.quantity, r.unit] + [_fmt(v) for v in r.values] for r in er],
                 "Seed case: each treatment against Exact")
     else:

@@ -953,6 +953,16 @@ def write_dataset(ds, path) -> None:
 
     with atomic_write(p) as tmp:
         ds.to_netcdf(tmp, engine=netcdf_engine())
+    readable(p)
+
+
+def readable(path) -> None:
+    """Give a file written through a private temporary file the usual permissions
+    (``0666 & ~umask``, as ``open`` would), not the temporary file's 0600."""
+    mask = os.umask(0)
+    os.umask(mask)
+    with contextlib.suppress(OSError):
+        os.chmod(path, 0o666 & ~mask)
 
 
 def netcdf_engine() -> str:

@@ -173,6 +173,18 @@ def test_seed_invariants(seed_exact):
     assert res.stats.wall_time_s < 0.05
 
 
+def test_high_frequency_matches_reference():
+    # omega = 100 rad/s (the seed's upper end): the track is the fastest mode, cells follow it
+    res = simulate(seed_2dof(), Harmonic(0.02, 100.0), Exact(), t_span=1.5)
+    grid, Y, M, events = ref_event.solve(ref_event.TwoDof(0.02, 100.0), t_end=1.5)
+    g = grid_rows(res)
+    assert np.abs(res.q[g] - Y[:, :2]).max() <= 1e-9
+    assert np.abs(res.v[g] - Y[:, 2:]).max() <= 1e-8
+    assert [(j, k) for _, j, k in events] == [(int(e["element"]), str(e["kind"]))
+                                              for e in res.events]
+    assert max(abs(a[0] - b["t"]) for a, b in zip(events, res.events)) <= 1e-9
+
+
 def test_seed_result_exports(seed_exact):
     df = seed_exact.to_dataframe()
     assert len(df) == seed_exact.t.size and df["h"].isna().all()
@@ -181,6 +193,7 @@ def test_seed_result_exports(seed_exact):
     assert summ["events_by_kind"]["stick"] + summ["events_by_kind"]["slip"] == summ["n_events"]
     assert summ["propagation"] == "expm" and len(summ["events"]) == summ["n_events"]
     assert 0.0 < summ["stick_fraction"]["primary"] < 1.0
+    assert summ["n_rejected"] == 0 and summ["integrator"] == "expm"
 
 
 def test_kinetic_below_static_matches_reference():
@@ -357,6 +370,33 @@ def test_harmonic_sum_with_delays_expm_vs_numerical():
     assert np.abs(ex.events["t"] - nu.events["t"]).max() <= 1e-8
     assert ex.energy_balance()["relative"] <= 1e-9
     assert np.abs(ex.u[:, 1] - exc.displacement(ex.t - 0.06)).max() <= 1e-15
+
+
+def test_larger_structure_expm_vs_numerical():
+    # six bodies in a chain, seven friction elements (one spanning three bodies, with
+    # f_kinetic < fs_max), dampers: up to 3^7 modes, more than the kernel's mode cache holds
+    rng = np.random.default_rng(7)
+    bodies = tuple(Body(f"b{i}", float(rng.uniform(200, 2000))) for i in range(6))
+    el = []
+    for i in range(6):
+        P, Q = BodyPoint(f"b{i}"), (TrackPoint(0) if i == 0 else BodyPoint(f"b{i - 1}"))
+        el += [Spring(f"k{i}", P, Q, float(rng.uniform(1e5, 1e6))),
+               FrictionElement(f"f{i}", P, Q, float(rng.uniform(300, 2000))),
+               Damper(f"c{i}", P, Q, float(rng.uniform(10, 500)))]
+    el.append(FrictionElement("fx", BodyPoint("b5"), BodyPoint("b2"), 500.0, 400.0))
+    sys_ = System(bodies, tuple(el))
+    exc = HarmonicSum((Harmonic(0.01, 6.0), Harmonic(0.004, 17.0, 1.0)))
+    ex = simulate(sys_, exc, Exact(), t_span=5.0)
+    nu = simulate(sys_, exc, Exact("numerical"), t_span=5.0, rtol=1e-12, atol=1e-14)
+    assert ex.events.size > 50 and ex.events.size == nu.events.size
+    assert list(ex.events["kind"]) == list(nu.events["kind"])
+    assert np.abs(ex.events["t"] - nu.events["t"]).max() <= 1e-9
+    g1, g2 = grid_rows(ex), grid_rows(nu)
+    assert np.abs(ex.q[g1] - nu.q[g2]).max() <= 1e-11
+    assert len({tuple(m_) for m_ in ex.mode}) > 5
+    assert ex.energy_balance()["relative"] <= 1e-9
+    assert np.all(np.abs(ex.Ff) <= sys_.fs_max * (1 + 1e-12))
+    assert np.all(ex.vrel[ex.mode == 0] == 0.0)
 
 
 def test_grid_options():

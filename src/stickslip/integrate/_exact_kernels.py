@@ -391,16 +391,24 @@ def build_mode(mode, X, Wm, G, fs, fk, lay, Abase, dt_out, want, slot,
         E[i + 1, i + 1] = c
     n2 = 2 * n
     # output rows: Y_j = (E^j)[:2n] = Y_{j-1} E  (2n x nx x nx per power)
+    Pq = np.empty((n2, nx))
+    Pn = np.empty((n2, nx))
     for i in range(n2):
         for k in range(nx):
+            Pq[i, k] = E[i, k]
             cY[slot, 0, k, i] = E[i, k]
     for j in range(1, J):
         for i in range(n2):
             for k in range(nx):
-                acc = 0.0
-                for l_ in range(nx):
-                    acc += cY[slot, j - 1, l_, i] * E[l_, k]
-                cY[slot, j, k, i] = acc
+                Pn[i, k] = 0.0
+            for l_ in range(nx):
+                a_ = Pq[i, l_]
+                for k in range(nx):
+                    Pn[i, k] += a_ * E[l_, k]
+        for i in range(n2):
+            for k in range(nx):
+                Pq[i, k] = Pn[i, k]
+                cY[slot, j, k, i] = Pn[i, k]
     # the cell propagator E^J by binary powering
     R = np.eye(nx)
     B = E.copy()
@@ -788,7 +796,7 @@ def solve_expm(X, Wm, G, fs, fk, lay, Abase, t0, t1, y0, dt_out, tol_e,
     if nint < 1:
         nint = 1
     nstd = nint if t0 + nint * dt_out == t1 else nint - 1
-    cap = nint + 64
+    cap = nint + nint // 16 + 64  # room for the event rows of a typical run
     ts = np.empty(cap)
     ys = np.empty((cap, n2))
     ms = np.empty((cap, mm), np.int8)
@@ -1083,19 +1091,28 @@ def solve_expm(X, Wm, G, fs, fk, lay, Abase, t0, t1, y0, dt_out, tol_e,
             break
         aligned = t == _gridtime(kg, nint, t0, t1, dt_out)
         isub = 0
-    # final pass: times and modes of the grid rows (a mode holds from one event row to the next)
+    # final pass: times and modes of the grid rows (a mode holds from one event row to the next),
+    # segment by segment between event rows
     kgr = 0
-    for j in range(mm):
-        mode_new[j] = ms[0, j]
-    for row in range(1, nrow):
+    row = 1
+    src = 0  # the row whose mode the current segment has
+    while row < nrow:
         if isev[row]:
+            src = row
+            row += 1
+            continue
+        end = row
+        while end < nrow and not isev[end]:
+            end += 1
+        for r_ in range(row, end):
+            ts[r_] = t0 + (kgr + 1 + r_ - row) * dt_out
+        if end - row + kgr >= nint:  # the last grid row is t1 itself
+            ts[nint - kgr + row - 1] = t1
+        kgr += end - row
+        for r_ in range(row, end):
             for j in range(mm):
-                mode_new[j] = ms[row, j]
-        else:
-            kgr += 1
-            ts[row] = _gridtime(kgr, nint, t0, t1, dt_out)
-            for j in range(mm):
-                ms[row, j] = mode_new[j]
+                ms[r_, j] = ms[src, j]
+        row = end
     counts[0] = n_cells
     counts[1] = n_events
     return (ts[:nrow], ys[:nrow], ms[:nrow, :m], isev[:nrow], ev_t[:n_events],

@@ -203,7 +203,7 @@ def _run_expm(system, excitation, treatment, t0, t1, y0, dt_out, max_events, max
                                       edelays, ts, ys, ms, True)[5]
 
     return _result(system, excitation, treatment, "expm", ts, ys, ms, isev, ev_t, ev_j, ev_k,
-                   counts, status, t_stop, wall, u, du, acc, vrel, Ff, works, 0,
+                   counts, status, t_stop, wall, u, du, acc, vrel, Ff, works, 0, 0,
                    {"propagation": "expm", "dt_out": dt_out}, raise_on_failure, t1,
                    max_chatter, chatter_window)
 
@@ -245,23 +245,22 @@ def _run_numerical(system, excitation, treatment, t0, t1, y0, dt_out, rtol, atol
     works = np.ascontiguousarray(ys[:, 2 * n:2 * n + 3])
     return _result(system, excitation, treatment, "dop853", ts, ys[:, :2 * n], ms, isev, ev_t,
                    ev_j, ev_k, counts, status, t_stop, wall, u, du, acc, vrel, Ff, works,
-                   int(counts[8]), {"propagation": "numerical", "dt_out": dt_out,
+                   int(counts[8]), int(counts[7]), {"propagation": "numerical", "dt_out": dt_out,
                                     "rtol": rtol, "atol": atol},
                    raise_on_failure, t1, max_chatter, chatter_window)
 
 
 def _result(system, excitation, treatment, integrator, ts, ys, ms, isev, ev_t, ev_j, ev_k,
-            counts, status, t_stop, wall, u, du, acc, vrel, Ff, works, nfev, settings,
-            raise_on_failure, t1, max_chatter, chatter_window) -> Result:
+            counts, status, t_stop, wall, u, du, acc, vrel, Ff, works, nfev, n_rejected,
+            settings, raise_on_failure, t1, max_chatter, chatter_window) -> Result:
     n = system.n_dof
     events = np.zeros(ev_t.size, dtype=EVENT_DTYPE)
     events["t"] = ev_t
     events["element"] = ev_j
     events["kind"] = _KIND[ev_k] if ev_k.size else np.zeros(0, dtype="U5")
     st = _STATUS[int(status)]
-    stats = Stats(n_steps=int(counts[0]), n_rejected=int(counts[7]) if counts.size > 7 else 0,
-                  nfev=int(nfev), n_events=int(counts[1]), wall_time_s=wall, status=st,
-                  integrator=integrator,
+    stats = Stats(n_steps=int(counts[0]), n_rejected=int(n_rejected), nfev=int(nfev),
+                  n_events=int(counts[1]), wall_time_s=wall, status=st, integrator=integrator,
                   events_by_kind=MappingProxyType({"stick": int(counts[2]),
                                                    "slip": int(counts[3])}))
     res = Result(

@@ -27,12 +27,18 @@ def check_writable(path, argument: str = "out") -> Path:
 
 @contextlib.contextmanager
 def atomic_write(path):
-    """Yield a temporary path; on success rename it to ``path``, on failure remove it."""
+    """Yield a temporary path; on success rename it to ``path``, on failure remove it.
+
+    The file gets the permissions a plain ``open(path, "w")`` would give (0666 less the
+    umask), not mkstemp's private 0600."""
     p = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".part", dir=p.parent or ".")
     os.close(fd)
+    umask = os.umask(0)
+    os.umask(umask)
     try:
         yield tmp
+        os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, p)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):

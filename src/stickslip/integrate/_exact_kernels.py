@@ -251,9 +251,9 @@ def spectral_bound(A):
 # modes
 # ---------------------------------------------------------------------------------------------
 @njit(cache=True)
-def mode_code(mode):
+def mode_code(mode, m):
     c = 0
-    for j in range(mode.size - 1, -1, -1):
+    for j in range(m - 1, -1, -1):
         c = 3 * c + (mode[j] + 1)
     return c
 
@@ -578,41 +578,42 @@ def taylor_vectors(cA, slot, x0, delta, Wk):
 
 
 @njit(cache=True)
-def poly_val(p, K, s):
+def poly_val(P, e, K, s):
+    """``sum_k P[e, k] s^k`` (rows of P are polynomials: no views in the event code)."""
     v = 0.0
     for k in range(K - 1, -1, -1):
-        v = v * s + p[k]
+        v = v * s + P[e, k]
     return v
 
 
 @njit(cache=True)
-def poly_der(p, K, s):
+def poly_der(P, e, K, s):
     v = 0.0
     for k in range(K - 1, 0, -1):
-        v = v * s + k * p[k]
+        v = v * s + k * P[e, k]
     return v
 
 
 @njit(cache=True)
-def poly_root(p, K, shift, lo, hi):
+def poly_root(P, e, K, shift, lo, hi):
     """A root of ``p(s) + shift`` in ``[lo, hi]``, given ``p(lo) + shift > 0 >= p(hi) + shift``.
 
     Newton from the regula-falsi point, kept inside the shrinking bracket (bisection whenever a
     step leaves it); stops when a step is below 1e-16 (in s, the cell fraction: < 1e-17 s for
     the cells used) or the bracket is two ulps wide.
     """
-    flo = poly_val(p, K, lo) + shift
-    fhi = poly_val(p, K, hi) + shift
+    flo = poly_val(P, e, K, lo) + shift
+    fhi = poly_val(P, e, K, hi) + shift
     s = lo + (hi - lo) * flo / (flo - fhi) if flo != fhi else 0.5 * (lo + hi)
     for _ in range(100):
-        f = poly_val(p, K, s) + shift
+        f = poly_val(P, e, K, s) + shift
         if f == 0.0:
             return s
         if f > 0.0:
             lo = s
         else:
             hi = s
-        d = poly_der(p, K, s)
+        d = poly_der(P, e, K, s)
         sn = s - f / d if d != 0.0 else 0.5 * (lo + hi)
         if not (lo < sn < hi):
             sn = 0.5 * (lo + hi)
@@ -623,15 +624,15 @@ def poly_root(p, K, shift, lo, hi):
 
 
 @njit(cache=True)
-def poly_der2(p, K, s):
+def poly_der2(P, e, K, s):
     v = 0.0
     for k in range(K - 1, 1, -1):
-        v = v * s + k * (k - 1) * p[k]
+        v = v * s + k * (k - 1) * P[e, k]
     return v
 
 
 @njit(cache=True)
-def first_root(p, K, shift, check_min):
+def first_root(P, e, K, shift, check_min):
     """First root in (0, 1] of ``p(s) + shift`` given ``p(0) + shift > 0``; -1 if none.
 
     With ``p(1) + shift <= 0``: 8 samples bracket the first sign change. Otherwise, with
@@ -639,32 +640,32 @@ def first_root(p, K, shift, check_min):
     inside), the minimum is located (safeguarded Newton on p') and a non-positive minimum
     brackets the first root (a pair of roots inside one cell).
     """
-    if poly_val(p, K, 1.0) + shift <= 0.0:
+    if poly_val(P, e, K, 1.0) + shift <= 0.0:
         prev = 0.0
         for i in range(1, 9):
             s = i / 8.0
-            if poly_val(p, K, s) + shift <= 0.0:
-                return poly_root(p, K, shift, prev, s)
+            if poly_val(P, e, K, s) + shift <= 0.0:
+                return poly_root(P, e, K, shift, prev, s)
             prev = s
         return -1.0  # not reached: s = 1 is the last sample
     if not check_min:
         return -1.0
     lo = 0.0
     hi = 1.0
-    dlo = poly_der(p, K, 0.0)
-    dhi = poly_der(p, K, 1.0)
+    dlo = poly_der(P, e, K, 0.0)
+    dhi = poly_der(P, e, K, 1.0)
     if not (dlo < 0.0 < dhi):
         return -1.0
     s = dlo / (dlo - dhi)
     for _ in range(60):
-        d = poly_der(p, K, s)
+        d = poly_der(P, e, K, s)
         if d < 0.0:
             lo = s
         elif d > 0.0:
             hi = s
         else:
             break
-        d2 = poly_der2(p, K, s)
+        d2 = poly_der2(P, e, K, s)
         sn = s - d / d2 if d2 > 0.0 else 0.5 * (lo + hi)
         if not (lo < sn < hi):
             sn = 0.5 * (lo + hi)
@@ -672,8 +673,8 @@ def first_root(p, K, shift, check_min):
             s = sn
             break
         s = sn
-    if poly_val(p, K, s) + shift <= 0.0:
-        return poly_root(p, K, shift, 0.0, s)
+    if poly_val(P, e, K, s) + shift <= 0.0:
+        return poly_root(P, e, K, shift, 0.0, s)
     return -1.0
 
 
@@ -826,7 +827,7 @@ def solve_expm(X, Wm, G, fs, fk, lay, Abase, t0, t1, y0, dt_out, tol_e,
     counts[6] += 1
     for j in range(m):
         mode[j] = mode_new[j]
-    slot, found = find_slot(mode_code(mode[:m]), keys, nextslot)
+    slot, found = find_slot(mode_code(mode, m), keys, nextslot)
     counts[5] += build_mode(mode, X, Wm, G, fs, fk, lay, Abase, dt_out, 2, slot,
                             cA, cEJ, cY, cF, cAcc, cR, cdR, cinfo, cnev, cnsub, cJ, cGi,
                             crho)
@@ -932,9 +933,9 @@ def solve_expm(X, Wm, G, fs, fk, lay, Abase, t0, t1, y0, dt_out, tol_e,
                 r = -1.0
                 if armed[e]:
                     if fbv[e] <= 0.0 or mincheck[e]:
-                        r = first_root(pc[e], K, 0.0, mincheck[e])
+                        r = first_root(pc, e, K, 0.0, mincheck[e])
                 elif fbv[e] <= -etol[e]:
-                    r = first_root(pc[e], K, etol[e], False)
+                    r = first_root(pc, e, K, etol[e], False)
                 if r >= 0.0 and (sig < 0.0 or r < sig):
                     sig = r
         te = tb
@@ -952,7 +953,7 @@ def solve_expm(X, Wm, G, fs, fk, lay, Abase, t0, t1, y0, dt_out, tol_e,
             ts, ys, ms, isev = _grow_rows(ts, ys, ms, isev, nrow, cap)
         # (their times and modes are filled in by the final pass below)
         if nin > 0:
-            _emit_rows(cY[slot], x, nin, ys, nrow)
+            _emit_rows(cY, slot, x, nin, ys, nrow)
             nrow += nin
         kg += nin
         if sig < 0.0 or te >= tb:
@@ -1004,10 +1005,10 @@ def solve_expm(X, Wm, G, fs, fk, lay, Abase, t0, t1, y0, dt_out, tol_e,
         for j in range(m):
             fired[j] = FIRED_NONE
         for e in range(nev):
-            v = poly_val(pc[e], K, sig)
+            v = poly_val(pc, e, K, sig)
             fire = False
             if armed[e] or v > etol[e]:
-                fire = v <= etol[e] or poly_val(pc[e], K, sig2) <= 0.0
+                fire = v <= etol[e] or poly_val(pc, e, K, sig2) <= 0.0
             else:
                 fire = v <= -etol[e]
             if fire:
@@ -1061,7 +1062,7 @@ def solve_expm(X, Wm, G, fs, fk, lay, Abase, t0, t1, y0, dt_out, tol_e,
                 n_events += 1
                 mode[j] = mode_new[j]
         if nsw > 0:
-            slot, found = find_slot(mode_code(mode[:m]), keys, nextslot)
+            slot, found = find_slot(mode_code(mode, m), keys, nextslot)
             if not found:
                 counts[5] += build_mode(mode, X, Wm, G, fs, fk, lay, Abase, dt_out, 2, slot,
                                         cA, cEJ, cY, cF, cAcc, cR, cdR, cinfo, cnev, cnsub,
@@ -1120,9 +1121,9 @@ def solve_expm(X, Wm, G, fs, fk, lay, Abase, t0, t1, y0, dt_out, tol_e,
 
 
 @njit(cache=True)
-def _emit_rows(Y, x, nin, ys, nrow):
-    """``ys[nrow + j, i] = sum_k Y[j, k, i] x[k]`` for j < nin: the output rows inside a cell
-    (``Y[j, k, i]`` = ``expm(At (j + 1) u)[i, k]``, i < 2n). Four outputs at a time in scalar
+def _emit_rows(cY, slot, x, nin, ys, nrow):
+    """``ys[nrow + j, i] = sum_k cY[slot, j, k, i] x[k]`` for j < nin: the output rows inside a cell
+    (``cY[slot, j, k, i]`` = ``expm(At (j + 1) u)[i, k]``, i < 2n). Four outputs at a time in scalar
     accumulators: independent chains the CPU overlaps (and the compiler packs into one vector),
     2.5x faster than one dot product per output (measured); a separate function because the
     same loops inlined into the event loop do not get this code (measured 3x slower)."""
@@ -1138,10 +1139,10 @@ def _emit_rows(Y, x, nin, ys, nrow):
             a3 = 0.0
             for k in range(nx):
                 xk = x[k]
-                a0 += Y[j, k, i] * xk
-                a1 += Y[j, k, i + 1] * xk
-                a2 += Y[j, k, i + 2] * xk
-                a3 += Y[j, k, i + 3] * xk
+                a0 += cY[slot, j, k, i] * xk
+                a1 += cY[slot, j, k, i + 1] * xk
+                a2 += cY[slot, j, k, i + 2] * xk
+                a3 += cY[slot, j, k, i + 3] * xk
             ys[r, i] = a0
             ys[r, i + 1] = a1
             ys[r, i + 2] = a2
@@ -1149,7 +1150,7 @@ def _emit_rows(Y, x, nin, ys, nrow):
         for i in range(nb, n2):
             a0 = 0.0
             for k in range(nx):
-                a0 += Y[j, k, i] * x[k]
+                a0 += cY[slot, j, k, i] * x[k]
             ys[r, i] = a0
 
 
@@ -1186,6 +1187,13 @@ def _fill_x(xkind, t, y, n, Abase, ekind, edata, edelays, zin, x):
     nx = x.size
     for i in range(2 * n):
         x[i] = y[i]
+    _fill_inputs(xkind, t, n, Abase, ekind, edata, edelays, zin, x)
+
+
+@njit(cache=True)
+def _fill_inputs(xkind, t, n, Abase, ekind, edata, edelays, zin, x):
+    """The input part of the extended state at t (x[:2n] already set)."""
+    nx = x.size
     if xkind == 0:
         for i in range(2 * n, nx - 1, 2):
             w = Abase[i, i + 1]
@@ -1252,22 +1260,29 @@ def evaluate_rows_exact(xkind, X, Wm, G, fs, fk, cd, lay, Abase, ekind, edata, e
     for k in range(2 * KMAX):
         inv[k] = 1.0 / (k + 1)
     base = n + 3 * m
+    prev = -1
+    slot = 0
     for row in range(N):
         t = ts[row]
-        _fill_x(xkind, t, ys[row], n, Abase, ekind, edata, edelays, zin, x)
-        input_eval(ekind, edata, edelays, t, zin, 0)
+        for i in range(2 * n):
+            x[i] = ys[row, i]
+        _fill_inputs(xkind, t, n, Abase, ekind, edata, edelays, zin, x)
+        if xkind == 0:
+            input_eval(ekind, edata, edelays, t, zin, 0)
         for i in range(r):
             u[row, i] = zin[i]
             du[row, i] = zin[r + i]
         code = 0
         for j in range(m - 1, -1, -1):
             code = 3 * code + (modes[row, j] + 1)
-        slot, found = find_slot(code, keys, nextslot)
-        if not found:
-            for j in range(m):
-                modew[j] = modes[row, j]
-            build_mode(modew, X, Wm, G, fs, fk, lay, Abase, 1.0, want, slot,
-                       cA, cEt, cYd, cF, cAcc, cR, cdR, cinfo, cnev, cnsub, cJ, cGi, crho)
+        if code != prev:  # modes hold over many rows: look the mode up only when it changes
+            prev = code
+            slot, found = find_slot(code, keys, nextslot)
+            if not found:
+                for j in range(m):
+                    modew[j] = modes[row, j]
+                build_mode(modew, X, Wm, G, fs, fk, lay, Abase, 1.0, want, slot,
+                           cA, cEt, cYd, cF, cAcc, cR, cdR, cinfo, cnev, cnsub, cJ, cGi, crho)
         for j in range(m):
             s = 0.0
             for k in range(nx):
@@ -1512,6 +1527,7 @@ def solve_numerical(X, Wm, G, fs, fk, cd, lay, ekind, edata, edelays, RA, RB, RC
     keys = -np.ones(N_SLOTS, np.int64)
     nextslot = np.zeros(1, np.int64)
     cA = np.zeros((1, 1, 1))
+    A0 = np.zeros((1, 1))  # no generator in the inputs layout
     cEJ = np.zeros((1, 1, 1))
     cY = np.zeros((1, 1, 1, 1))
     cF = np.empty((N_SLOTS, mm, nx))
@@ -1572,7 +1588,7 @@ def solve_numerical(X, Wm, G, fs, fk, cd, lay, ekind, edata, edelays, RA, RB, RC
         y[i] = y0[i]
     for i in range(n2, ny):
         y[i] = 0.0
-    _fill_x(1, t, y, n, cA[0], ekind, edata, edelays, zin, x)
+    _fill_x(1, t, y, n, A0, ekind, edata, edelays, zin, x)
     for j in range(m):
         g = 0.0
         for k in range(nx):
@@ -1583,8 +1599,8 @@ def solve_numerical(X, Wm, G, fs, fk, cd, lay, ekind, edata, edelays, RA, RB, RC
     counts[6] += 1
     for j in range(m):
         mode[j] = mode_new[j]
-    slot, found = find_slot(mode_code(mode[:m]), keys, nextslot)
-    build_mode(mode, X, Wm, G, fs, fk, lay, cA[0], dt_out, 0, slot,
+    slot, found = find_slot(mode_code(mode, m), keys, nextslot)
+    build_mode(mode, X, Wm, G, fs, fk, lay, A0, dt_out, 0, slot,
                cA, cEJ, cY, cF, cAcc, cR, cdR, cinfo, cnev, cnsub, cJ, cGi, crho)
     counts[4] += 1
     project_stuck(x, slot, mode, X, Wm, cGi, lay, Fw)
@@ -1845,7 +1861,7 @@ def solve_numerical(X, Wm, G, fs, fk, cd, lay, ekind, edata, edelays, RA, RB, RC
                             armed[e] = True
                 if any_stuck(mode, m):
                     # back onto g_S = 0, and f(t, y) again for the next step
-                    _fill_x(1, t, y, n, cA[0], ekind, edata, edelays, zin, x)
+                    _fill_x(1, t, y, n, A0, ekind, edata, edelays, zin, x)
                     project_stuck(x, slot, mode, X, Wm, cGi, lay, Fw)
                     for i in range(n2):
                         y[i] = x[i]
@@ -1880,7 +1896,7 @@ def solve_numerical(X, Wm, G, fs, fk, cd, lay, ekind, edata, edelays, RA, RB, RC
         for e in range(nev):
             v2 = _event_value_num(tstep + s2 * hstep, wtmp, slot, e, cR, n, ekind, edata,
                                   edelays, x, zin)
-            _fill_x(1, t, y, n, cA[0], ekind, edata, edelays, zin, x)
+            _fill_x(1, t, y, n, A0, ekind, edata, edelays, zin, x)
             v = _dot(cR, slot, e, x)
             fire = False
             if armed[e] or v > etol[e]:
@@ -1891,7 +1907,7 @@ def solve_numerical(X, Wm, G, fs, fk, cd, lay, ekind, edata, edelays, RA, RB, RC
                 j = cinfo[slot, e, 0]
                 typ = cinfo[slot, e, 1]
                 fired[j] = FIRED_ZERO if typ == 0 else (FIRED_UP if typ > 0 else FIRED_DOWN)
-        _fill_x(1, t, y, n, cA[0], ekind, edata, edelays, zin, x)
+        _fill_x(1, t, y, n, A0, ekind, edata, edelays, zin, x)
         if nrow + 4 >= cap:
             cap *= 2
             ts, ys, ms, isev = _grow_rows(ts, ys, ms, isev, nrow, cap)
@@ -1935,9 +1951,9 @@ def solve_numerical(X, Wm, G, fs, fk, cd, lay, ekind, edata, edelays, RA, RB, RC
                 n_events += 1
                 mode[j] = mode_new[j]
         if nsw > 0:
-            slot, found = find_slot(mode_code(mode[:m]), keys, nextslot)
+            slot, found = find_slot(mode_code(mode, m), keys, nextslot)
             if not found:
-                build_mode(mode, X, Wm, G, fs, fk, lay, cA[0], dt_out, 0, slot,
+                build_mode(mode, X, Wm, G, fs, fk, lay, A0, dt_out, 0, slot,
                            cA, cEJ, cY, cF, cAcc, cR, cdR, cinfo, cnev, cnsub, cJ, cGi, crho)
                 counts[4] += 1
             project_stuck(x, slot, mode, X, Wm, cGi, lay, Fw)

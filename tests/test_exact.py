@@ -102,6 +102,46 @@ def test_spectral_bound_is_an_upper_bound():
 
 
 # ------------------------------------------------------------------------------------------
+# root finding inside one cell
+# ------------------------------------------------------------------------------------------
+def _poly(coefs):
+    P = np.zeros((1, EK.KMAX))
+    P[0, :len(coefs)] = coefs
+    return P, len(coefs)
+
+
+@pytest.mark.parametrize("depth", [1e-6, 1e-10])
+def test_two_roots_in_one_cell_are_found(depth):
+    # f(s) = (s - 0.3)^2 - depth: positive at both ends, derivative - then +, two roots
+    # 0.3 -+ sqrt(depth) inside the cell (the case scipy#9228 misses)
+    c = [0.09 - depth, -0.6, 1.0]
+    P, K = _poly(c)
+    f0, f1, d0, d1 = c[0], sum(c), c[1], c[1] + 2 * c[2]
+    assert EK.hermite_low(f0, d0, f1, d1)
+    r = EK.first_root(P, 0, K, 0.0, True)
+    # near a double root the root is ill-conditioned: rounding / f' ~ 1e-17 / 2e-5 of the cell
+    assert abs(r - (0.3 - math.sqrt(depth))) <= 1e-15 / math.sqrt(depth) * 1e-2 + 1e-15
+    # the same dip staying above zero is no event
+    P2, K2 = _poly([0.09 + depth, -0.6, 1.0])
+    assert EK.first_root(P2, 0, K2, 0.0, True) == -1.0
+
+
+def test_first_root_takes_the_first_of_several_sign_changes():
+    # three roots in (0, 1): 0.2, 0.5, 0.8 (f(0) > 0, f(1) < 0)
+    roots = np.array([0.2, 0.5, 0.8])
+    c = -np.poly(roots)[::-1]  # -(s - 0.2)(s - 0.5)(s - 0.8), ascending powers
+    P, K = _poly(c)
+    assert abs(EK.first_root(P, 0, K, 0.0, False) - 0.2) <= 1e-15
+
+
+def test_hermite_screen_passes_clear_minima():
+    # a minimum far above zero (relative to the values) is screened out
+    assert not EK.hermite_low(1.0, -0.5, 1.0, 0.5)
+    assert not EK.hermite_low(1.0, -3.9, 1.0, 3.9)  # minimum 0.025 > 1e-3 x scale 3.9
+    assert EK.hermite_low(1.0, -3.99, 1.0, 3.99)  # minimum 0.0025 < 1e-3 x 3.99: checked
+
+
+# ------------------------------------------------------------------------------------------
 # closed form: the free Coulomb oscillator
 # ------------------------------------------------------------------------------------------
 def test_free_coulomb_oscillator_comes_to_rest_exactly():
@@ -149,6 +189,9 @@ def test_seed_invariants(seed_exact):
     assert res.stats.status == "success" and res.stats.integrator == "expm"
     # energy: input work = kinetic + spring + friction dissipation
     assert res.energy_balance()["relative"] <= 1e-9
+    # friction only dissipates (a missed zero crossing would slip against the force)
+    assert np.all(np.diff(res.work[:, 1]) >= -1e-12 * res.work[-1, 1])
+    assert np.all(res.Ff * res.vrel >= -1e-9)  # W; at a switch vrel is 0 to rounding (1e-17)
     # limits and exact stick
     assert np.all(np.abs(res.Ff) <= sys_.fs_max * (1 + 1e-12))
     stuck = res.mode == 0

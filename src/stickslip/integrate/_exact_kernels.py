@@ -729,18 +729,21 @@ def solve_expm(X, Wm, G, fs, fk, lay, Abase, t0, t1, y0, dt_out, tol_e,
     (``cnsub == 1``) or ``1/nsub`` of one (coarse output). A cell costs one product with a
     cached ``expm(At J dt)``; its output rows are read from the first 2n rows of the cached
     ``expm(At j dt)``, j < J; the event functions and their derivatives (rows over x) are read
-    at its end. A cell where one changes sign -- or whose derivative goes from - to + (a
-    minimum inside: two roots), or where an unarmed function goes negative -- is expanded in
-    its Taylor series, whose terms ``At^k x`` give every event function as a polynomial; the
-    earliest root is refined to rounding (`poly_root`, ~1e-16 of the cell). The partial cell
-    after an event uses the same series. So the cost is one small matrix-vector product per
-    cell plus 2n x nx per output row, and a Taylor expansion per event: set by the events and
-    the output grid, not by stiffness or a tolerance.
+    at its end. A cell where one changes sign -- or whose derivative goes from - to + and
+    whose Hermite interpolant comes near zero (`hermite_low`: a minimum inside, maybe two
+    roots), or where an unarmed function goes negative -- is expanded in its Taylor series,
+    whose terms ``At^k x`` give every event function as a polynomial; the earliest root is
+    refined to rounding (`poly_root`, ~1e-16 of the cell). The partial cell after an event uses
+    the same series. So the cost is one small matrix-vector product per cell (cells number
+    ``rho (t1 - t0) / 0.5``: set by the structure's highest frequency), 2n x nx per output row
+    and a Taylor expansion per event -- no tolerance, and no step-size limit from the slope of
+    a friction law.
 
     ``tol_e``: zero tolerances (``[:m]`` relative velocity, ``[m + j]`` stick force of j), for
     arming and for grouping simultaneous events. Returns rows (t, y, mode, is_event), events
     (t, element, kind), counters ``[cells, events, stick, slip, modes built, expm, mode
-    selections]``, status and the time reached.
+    selections, Taylor expansions of partial cells, candidate cells]``, status and the time
+    reached.
     """
     n = lay[0]
     m = lay[1]

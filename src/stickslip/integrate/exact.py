@@ -84,14 +84,16 @@ def simulate_exact(system, excitation, treatment, *, t0, t1, y0, dt_out, rtol, a
 # -------------------------------------------------------------------------------------------
 # arrays
 # -------------------------------------------------------------------------------------------
-def expm_layout(system, excitation) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def expm_layout(system, excitation, ka=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(X, Abase, lay)`` for the expm layout ``x = [q, v, sin w_h t, cos w_h t ..., 1]``.
 
     Input channel i sees ``x(t - tau_i)``, i.e. each harmonic with phase
     ``phi_hi = phi_h - w_h tau_i``; ``A sin(w t + phi) = A cos(phi) sin(w t) + A sin(phi) cos(w t)``,
     so all channels share one ``[sin, cos]`` pair per harmonic (2H + 1 extra components).
+    ``ka``: ``system.kernel_arrays()`` if already at hand.
     """
-    L = system.kernel_arrays()[0]
+    ka = system.kernel_arrays() if ka is None else ka
+    L = ka[0]
     n, r = system.n_dof, system.n_inputs
     terms = excitation.terms
     H = len(terms)
@@ -116,21 +118,21 @@ def expm_layout(system, excitation) -> tuple[np.ndarray, np.ndarray, np.ndarray]
             Z[2 * n + 2 * r + i, iS] += -A * w * w * c
             Z[2 * n + 2 * r + i, iC] += -A * w * w * s
     X = np.ascontiguousarray(L @ Z)
-    return X, Abase, _lay(system, nx)
+    return X, Abase, _lay(ka, nx)
 
 
-def inputs_layout(system) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def inputs_layout(system, ka=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(X, Abase, lay)`` for the inputs layout ``x = [q, v, u, u', u'', 1]``."""
-    L = system.kernel_arrays()[0]
+    ka = system.kernel_arrays() if ka is None else ka
+    L = ka[0]
     nz = L.shape[1]
     X = np.zeros((L.shape[0], nz + 1))
     X[:, :nz] = L
-    return X, np.zeros((nz + 1, nz + 1)), _lay(system, nz + 1)
+    return X, np.zeros((nz + 1, nz + 1)), _lay(ka, nx=nz + 1)
 
 
-def _lay(system, nx) -> np.ndarray:
-    lay = system.kernel_arrays()[6]
-    return np.array(list(lay) + [nx], dtype=np.int64)
+def _lay(ka, nx) -> np.ndarray:
+    return np.array(list(ka[6]) + [nx], dtype=np.int64)
 
 
 def _tolerances(system, excitation, t0, t1, y0) -> np.ndarray:
@@ -167,8 +169,8 @@ def _omega_c(system, excitation, t0, t1) -> float:
     return w_c
 
 
-def _base_arrays(system):
-    L, Wm, G, fs, fk, cd, lay = system.kernel_arrays()
+def _base_arrays(ka):
+    L, Wm, G, fs, fk, cd, lay = ka
     return Wm, G, fs, fk, cd
 
 
@@ -180,8 +182,9 @@ _WARM: set = set()
 
 def _run_expm(system, excitation, treatment, t0, t1, y0, dt_out, max_events, max_steps,
               raise_on_failure, max_chatter, chatter_window):
-    X, Abase, lay = expm_layout(system, excitation)
-    Wm, G, fs, fk, cd = _base_arrays(system)
+    ka = system.kernel_arrays()
+    X, Abase, lay = expm_layout(system, excitation, ka)
+    Wm, G, fs, fk, cd = _base_arrays(ka)
     tol = _tolerances(system, excitation, t0, t1, y0)
     args = (X, Wm, G, fs, fk, lay, Abase)
     if "expm" not in _WARM:  # load (or compile) once per process, so wall_time is the solve
@@ -221,8 +224,9 @@ def _run_numerical(system, excitation, treatment, t0, t1, y0, dt_out, rtol, atol
                    max_steps, raise_on_failure, max_chatter, chatter_window):
     from ..simulate import kernel_excitation
 
-    X, Abase, lay = inputs_layout(system)
-    Wm, G, fs, fk, cd = _base_arrays(system)
+    ka = system.kernel_arrays()
+    X, Abase, lay = inputs_layout(system, ka)
+    Wm, G, fs, fk, cd = _base_arrays(ka)
     tol = _tolerances(system, excitation, t0, t1, y0)
     ekind, edata, edelays = kernel_excitation(system, excitation)
     tab = _dop853_tableau()

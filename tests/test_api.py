@@ -91,6 +91,9 @@ def test_sampled_track_follows_the_samples(seed):
     assert np.allclose(tr.displacement(t), 0.02 * np.sin(5 * t), atol=1e-9)
     assert np.allclose(tr.velocity(t), 0.1 * np.cos(5 * t), atol=1e-6)
     assert np.allclose(tr.acceleration(t), -0.5 * np.sin(5 * t), atol=1e-3)
+    # at the first sample the spline already runs (a track moving at t0); before it, it holds
+    assert tr.velocity(0.0)[0] == pytest.approx(0.1, rel=1e-6)
+    assert tr.velocity(-1.0)[0] == 0.0 and tr.displacement(-1.0)[0] == 0.0
     a = simulate(seed, tr, Karnopp(1e-6), t_span=10.0)
     b = simulate(seed, Harmonic(0.02, 5.0), Karnopp(1e-6), t_span=10.0)
     assert abs(a.max_abs()["y2"] - b.max_abs()["y2"]) < 1e-5

@@ -193,7 +193,7 @@ def test_seed_invariants(seed_exact):
     assert np.all(np.diff(res.work[:, 1]) >= -1e-12 * res.work[-1, 1])
     assert np.all(res.Ff * res.vrel >= -1e-9)  # W; at a switch vrel is 0 to rounding (1e-17)
     # limits and exact stick
-    assert np.all(np.abs(res.Ff) <= sys_.fs_max * (1 + 1e-12))
+    assert np.all(np.abs(res.Ff) <= sys_.fs_max)
     stuck = res.mode == 0
     assert stuck.any() and np.all(res.vrel[stuck] == 0.0)
     slip = ~stuck
@@ -251,7 +251,7 @@ def test_kinetic_below_static_matches_reference():
                                               for e in res.events]
     assert max(abs(a[0] - b["t"]) for a, b in zip(events, res.events)) <= 1e-9
     # stuck forces up to fs_max, slip forces at f_kinetic
-    assert np.all(np.abs(res.Ff) <= sys_.fs_max * (1 + 1e-12))
+    assert np.all(np.abs(res.Ff) <= sys_.fs_max)
     assert np.any(np.abs(res.Ff[res.mode == 0]) > 4000.0)
     assert res.energy_balance()["relative"] <= 1e-9
 
@@ -438,7 +438,7 @@ def test_larger_structure_expm_vs_numerical():
     assert np.abs(ex.q[g1] - nu.q[g2]).max() <= 1e-11
     assert len({tuple(m_) for m_ in ex.mode}) > 5
     assert ex.energy_balance()["relative"] <= 1e-9
-    assert np.all(np.abs(ex.Ff) <= sys_.fs_max * (1 + 1e-12))
+    assert np.all(np.abs(ex.Ff) <= sys_.fs_max)
     assert np.all(ex.vrel[ex.mode == 0] == 0.0)
 
 

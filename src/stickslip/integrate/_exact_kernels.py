@@ -1290,6 +1290,10 @@ def evaluate_rows_exact(xkind, X, Wm, G, fs, fk, cd, lay, Abase, ekind, edata, e
             s = 0.0
             for k in range(nx):
                 s += cF[slot, j, k] * x[k]
+            if modes[row, j] == 0:
+                # a stick force is within its limit by construction and equals it at breakaway;
+                # clip the rounding (~1e-13 relative) so that |Ff| <= fs_max holds exactly
+                s = min(max(s, -fs[j]), fs[j])
             Ff[row, j] = s
             if modes[row, j] == 0:
                 vrel[row, j] = 0.0

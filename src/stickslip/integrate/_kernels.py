@@ -57,7 +57,7 @@ def input_eval(kind, data, delays, t, out, off):
                 s2 -= a * w * w * sn
         else:  # cubic spline: rows [t_k, a0, a1, a2, a3]
             nk = data.shape[0]
-            if tt <= data[0, 0]:
+            if tt < data[0, 0]:  # before the first sample: hold it (at t[0] the spline runs)
                 s0 = data[0, 1]
             elif tt >= data[nk - 1, 0]:
                 s0 = data[nk - 1, 1]

@@ -137,7 +137,10 @@ def simulate(
         solver, evaluate, works = (K.rk_solve_karnopp, K.evaluate_rows_karnopp,
                                    K.work_integrals_karnopp)
     A, B, C, E = (np.array(x) for x in (tab.a, tab.b, tab.c, tab.e))
-    args = (ka, exc, tpar, A, B, C, E, tab.error_order)
+    # tuples whose lengths are the sizes: the kernel is specialized (compiled, cached) per
+    # structure, with n, m, r and the number of stages as compile-time constants
+    dims = ((0,) * n, (0,) * system.n_friction, (0,) * system.n_inputs, (0,) * tab.n_stages)
+    args = (dims, ka, exc, tpar, A, B, C, E, tab.error_order)
     _warm_up(solver, args, y0)
     tic = time.perf_counter()
     ts, ys, hs, counts, status = solver(
@@ -164,11 +167,12 @@ _WARM: set = set()
 
 
 def _warm_up(solver, args, y0) -> None:
-    """Load (or compile) ``solver`` once per process with a one-step run, so that
-    ``wall_time_s`` measures the solve, never numba's compilation or cache loading."""
-    if solver not in _WARM:
+    """Load (or compile) ``solver`` for this structure once per process with a one-step run,
+    so that ``wall_time_s`` measures the solve, never numba's compilation or cache loading."""
+    key = (solver, tuple(len(d) for d in args[0]))
+    if key not in _WARM:
         solver(*args, 0.0, 1e-9, y0, 1e-3, 1e-6, 0.0, math.inf, 1, False)
-        _WARM.add(solver)
+        _WARM.add(key)
 
 
 def kernel_excitation(system: System, excitation) -> tuple:

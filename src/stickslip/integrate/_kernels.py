@@ -225,21 +225,25 @@ def _row(L, k, z):
 
 
 @njit(cache=True, inline="always")
-def rhs(t, y, L, Wm, G, fs, fk, cd, lay, ekind, edata, edelays, tcode, tpar,
+def rhs(t, y, n, m, r, L, Wm, G, fs, fk, cd, lay, ekind, edata, edelays, tcode, tpar,
         z, rv, F, fb, ib, Gw, out, k):
     """``out[k, :] = f(t, y)`` for treatment ``tcode``. Leaves ``z = [q, v, u, u', u'']`` in ``z``, the friction-free accelerations
     and the relative velocities in ``rv``, the friction forces in ``F``.
 
     Arrays are passed one by one and outputs written by row index: creating tuples or views in
-    the hot path costs atomic reference-count updates (measured: 4x slower steps).
+    the hot path costs atomic reference-count updates (measured: 4x slower steps). The sizes
+    ``n`` (DOFs), ``m`` (friction elements), ``r`` (inputs) are arguments so that the solver
+    can make them compile-time constants (see `rk_solve_regularized`).
     """
-    n = lay[0]
-    m = lay[1]
     for i in range(2 * n):
         z[i] = y[i]
     input_eval(ekind, edata, edelays, t, z, 2 * n)
+    nz = 2 * n + 2 * r  # acceleration and velocity rows do not depend on u''
     for r_ in range(n + m):
-        rv[r_] = _row(L, r_, z)
+        s = 0.0
+        for j in range(nz):
+            s += L[r_, j] * z[j]
+        rv[r_] = s
     if tcode == REGULARIZED:
         C = tpar[0]
         for j in range(m):
@@ -306,7 +310,7 @@ def _rms(x):
 
 
 @njit(cache=True, inline="always")
-def _rk_solve(ka, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
+def _rk_solve(dims, ka, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
              rtol, atol, first_step, max_step, max_steps, record):
     """Adaptive explicit RK with scipy's ``RungeKutta`` step control, step for step.
 
@@ -322,14 +326,19 @@ def _rk_solve(ka, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
     L, Wm, G, fs, fk, cd, lay = ka
     ekind, edata, edelays = exc
     z, rv, F, fb, ib, Gw = make_work(ka, exc)
-    ny = y0.size
-    ns = B.size
+    # sizes as compile-time constants: ``dims`` holds tuples of lengths n, m, r and the number
+    # of stages, so each structure gets its own specialization (measured: 15% faster steps)
+    n = len(dims[0])
+    m = len(dims[1])
+    r = len(dims[2])
+    ns = len(dims[3])
+    ny = 2 * n
     Kst = np.empty((ns + 1, ny))  # stages; row 0 holds f(t, y), row ns f(t + h, y_new) (FSAL)
     ytmp = np.empty(ny)
     ynew = np.empty(ny)
     err = np.empty(ny)
     y = y0.copy()
-    rhs(t0, y, L, Wm, G, fs, fk, cd, lay, ekind, edata, edelays, tcode, tpar,
+    rhs(t0, y, n, m, r, L, Wm, G, fs, fk, cd, lay, ekind, edata, edelays, tcode, tpar,
         z, rv, F, fb, ib, Gw, Kst, 0)
     nfev = 1
     if first_step > 0.0:
@@ -350,8 +359,8 @@ def _rk_solve(ka, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
         h0 = min(h0, interval)
         for i in range(ny):
             ytmp[i] = y[i] + h0 * Kst[0, i]
-        rhs(t0 + h0, ytmp, L, Wm, G, fs, fk, cd, lay, ekind, edata, edelays, tcode, tpar,
-            z, rv, F, fb, ib, Gw, Kst, ns)
+        rhs(t0 + h0, ytmp, n, m, r, L, Wm, G, fs, fk, cd, lay, ekind, edata, edelays, tcode,
+            tpar, z, rv, F, fb, ib, Gw, Kst, ns)
         nfev += 1
         for i in range(ny):
             err[i] = (Kst[ns, i] - Kst[0, i]) / (atol + abs(y[i]) * rtol)
@@ -402,15 +411,15 @@ def _rk_solve(ka, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
                     for j in range(s):
                         acc += A[s, j] * Kst[j, i]
                     ytmp[i] = y[i] + h * acc
-                rhs(t + C[s] * h, ytmp, L, Wm, G, fs, fk, cd, lay, ekind, edata, edelays,
+                rhs(t + C[s] * h, ytmp, n, m, r, L, Wm, G, fs, fk, cd, lay, ekind, edata, edelays,
                     tcode, tpar, z, rv, F, fb, ib, Gw, Kst, s)
             for i in range(ny):
                 acc = 0.0
                 for j in range(ns):
                     acc += B[j] * Kst[j, i]
                 ynew[i] = y[i] + h * acc
-            rhs(t + h, ynew, L, Wm, G, fs, fk, cd, lay, ekind, edata, edelays, tcode, tpar,
-                z, rv, F, fb, ib, Gw, Kst, ns)
+            rhs(t + h, ynew, n, m, r, L, Wm, G, fs, fk, cd, lay, ekind, edata, edelays, tcode,
+                tpar, z, rv, F, fb, ib, Gw, Kst, ns)
             nfev += ns
             for i in range(ny):
                 acc = 0.0
@@ -464,19 +473,19 @@ def _rk_solve(ka, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
 
 
 @njit(cache=True)
-def rk_solve_regularized(ka, exc, tpar, A, B, C, E, error_order, t0, t1, y0,
+def rk_solve_regularized(dims, ka, exc, tpar, A, B, C, E, error_order, t0, t1, y0,
                          rtol, atol, first_step, max_step, max_steps, record):
     """`_rk_solve` specialized for the tanh law (a constant ``tcode`` prunes the other branch;
     a runtime branch on the treatment in the hot loop costs ~30%, measured)."""
-    return _rk_solve(ka, exc, REGULARIZED, tpar, A, B, C, E, error_order, t0, t1, y0,
+    return _rk_solve(dims, ka, exc, REGULARIZED, tpar, A, B, C, E, error_order, t0, t1, y0,
                      rtol, atol, first_step, max_step, max_steps, record)
 
 
 @njit(cache=True)
-def rk_solve_karnopp(ka, exc, tpar, A, B, C, E, error_order, t0, t1, y0,
+def rk_solve_karnopp(dims, ka, exc, tpar, A, B, C, E, error_order, t0, t1, y0,
                      rtol, atol, first_step, max_step, max_steps, record):
     """`_rk_solve` specialized for the Karnopp switch model."""
-    return _rk_solve(ka, exc, KARNOPP, tpar, A, B, C, E, error_order, t0, t1, y0,
+    return _rk_solve(dims, ka, exc, KARNOPP, tpar, A, B, C, E, error_order, t0, t1, y0,
                      rtol, atol, first_step, max_step, max_steps, record)
 
 
@@ -498,7 +507,7 @@ def _evaluate_rows(ka, exc, tcode, tpar, ts, ys):
     for k in range(N):
         for i in range(ny):
             y[i] = ys[k, i]
-        rhs(ts[k], y, L, Wm, G, fs, fk, cd, lay, ekind, edata, edelays, tcode, tpar,
+        rhs(ts[k], y, n, m, r, L, Wm, G, fs, fk, cd, lay, ekind, edata, edelays, tcode, tpar,
             z, rv, F, fb, ib, Gw, dy, 0)
         for i in range(r):
             u[k, i] = z[2 * n + i]
@@ -517,7 +526,8 @@ def _work_integrals(ka, exc, tcode, tpar, A, B, C, ts, ys, hs):
     ekind, edata, edelays = exc
     z, rv, F, fb, ib, Gw = make_work(ka, exc)
     N = ts.size
-    ny = 2 * lay[0]
+    n, m, r = lay[0], lay[1], lay[2]
+    ny = 2 * n
     ns = B.size
     Kst = np.empty((ns + 1, ny))
     Pst = np.empty((ns + 1, 3))
@@ -542,7 +552,7 @@ def _work_integrals(ka, exc, tcode, tpar, A, B, C, ts, ys, hs):
                     for j in range(s):
                         a_ += A[s, j] * Kst[j, i]
                     ytmp[i] = y[i] + h * a_
-            rhs(ts[k] + C[s] * h, ytmp, L, Wm, G, fs, fk, cd, lay, ekind, edata, edelays,
+            rhs(ts[k] + C[s] * h, ytmp, n, m, r, L, Wm, G, fs, fk, cd, lay, ekind, edata, edelays,
                 tcode, tpar, z, rv, F, fb, ib, Gw, Kst, s)
             p = powers(L, cd, lay, z, rv, F)
             for c_ in range(3):

@@ -135,3 +135,17 @@ def test_csv_export_round_trip(tmp_path, seed, seed_input):
     assert np.array_equal(back["t"].to_numpy(), res.t)  # %.17g round-trips exactly
     assert np.array_equal(back["Ff2"].to_numpy(), res.Ff[:, 1])
     assert list(tmp_path.iterdir()) == [path]  # no temporary file left
+
+
+def test_record_false_keeps_counters_and_refuses_time_history(seed, seed_input):
+    full = simulate(seed, seed_input, Karnopp(1e-6), t_span=10.0)
+    lean = simulate(seed, seed_input, Karnopp(1e-6), t_span=10.0, record=False)
+    assert lean.t.size == 2 and lean.t[-1] == 10.0
+    assert (lean.stats.n_steps, lean.stats.nfev) == (full.stats.n_steps, full.stats.nfev)
+    assert np.array_equal(lean.q[-1], full.q[-1])
+    for call in (lean.stick_fraction, lean.max_abs, lean.energy_balance,
+                 lambda: lean.stick_intervals(0)):
+        with pytest.raises(ModelError, match="record=False"):
+            call()
+    summ = lean.summary()
+    assert summ["max_abs"] is None and summ["n_steps"] == full.stats.n_steps

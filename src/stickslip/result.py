@@ -133,11 +133,25 @@ class Result:
         kin = 0.5 * np.einsum("ij,jk,ik->i", self.v, self.system.M, self.v)
         return kin + 0.5 * (z**2 * sp.coef).sum(axis=1)
 
+    @property
+    def recorded(self) -> bool:
+        """False for a run made with ``record=False``: only its first and last rows are kept,
+        so time-history quantities (stick fractions, maxima, works) are not available."""
+        return bool(self.settings.get("record", True))
+
+    def _require_record(self, what: str) -> None:
+        if not self.recorded:
+            from .errors import ModelError
+
+            raise ModelError(f"{what} needs the whole time history, but this run was made with "
+                             "`record=False` (first and last rows only): rerun with record=True.")
+
     def energy_balance(self) -> dict[str, float]:
         """Energy budget over the run (J): ``E(end) - E(0) = W_track - W_friction - W_viscous``.
 
         Returns the terms, the ``residual`` and ``relative`` (residual over the largest term).
         """
+        self._require_record("energy_balance()")
         e = self.energy
         w_in, w_fr, w_vi = self.work[-1]
         de = e[-1] - e[0]
@@ -165,6 +179,7 @@ class Result:
     def stick_intervals(self, element: int | str) -> list[tuple[float, float]]:
         """Maximal time spans (s) during which ``element`` is stuck (mode 0 at both ends of
         every recorded interval inside the span)."""
+        self._require_record("stick_intervals()")
         j = self._element_index(element)
         stuck = self.mode[:, j] == 0
         both = stuck[:-1] & stuck[1:]
@@ -182,6 +197,7 @@ class Result:
 
     def stick_fraction(self) -> np.ndarray:
         """Fraction of the time span (m,) each friction element spends stuck."""
+        self._require_record("stick_fraction()")
         dt = np.diff(self.t)
         span = self.t[-1] - self.t[0]
         stuck = (self.mode[:-1] == 0) & (self.mode[1:] == 0)
@@ -230,15 +246,19 @@ class Result:
 
     def max_abs(self) -> dict[str, float]:
         """Largest ``|y_i|`` per DOF and ``|Ff_j|`` per friction element."""
-        out = {nm: float(np.max(np.abs(self.q[:, i]))) for i, nm in enumerate(self.system.dof_names)}
+        self._require_record("max_abs()")
+        out = {nm: float(np.max(np.abs(self.q[:, i])))
+               for i, nm in enumerate(self.system.dof_names)}
         for j in range(self.system.n_friction):
             out[f"Ff{j + 1}"] = float(np.max(np.abs(self.Ff[:, j]))) if self.t.size else 0.0
         return out
 
     def summary(self) -> dict[str, Any]:
-        """JSON-ready summary (see the README's output reference)."""
+        """JSON-ready summary (see the README's output reference). Time-history entries
+        (``stick_fraction``, ``max_abs``, ``energy_balance``) are None for ``record=False``."""
         st = self.stats
-        sf = self.stick_fraction()
+        full = self.recorded
+        sf = self.stick_fraction() if full else None
         out = {
             "treatment": self.treatment.name,
             "treatment_parameters": _treatment_params(self.treatment),
@@ -252,9 +272,10 @@ class Result:
             "nfev": st.nfev,
             "n_events": st.n_events,
             "events_by_kind": dict(st.events_by_kind),
-            "stick_fraction": {nm: float(sf[j]) for j, nm in enumerate(self.system.friction_names)},
-            "max_abs": self.max_abs(),
-            "energy_balance": self.energy_balance(),
+            "stick_fraction": ({nm: float(sf[j]) for j, nm in enumerate(self.system.friction_names)}
+                               if full else None),
+            "max_abs": self.max_abs() if full else None,
+            "energy_balance": self.energy_balance() if full else None,
         }
         out.update({k: v for k, v in self.settings.items()})
         if self.events.size:

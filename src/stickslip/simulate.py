@@ -155,7 +155,7 @@ def simulate(
         system=system, excitation=excitation, treatment=treatment,
         t=ts, q=ys[:, :n], v=ys[:, n:], a=acc, u=u, du=du, vrel=vrel, Ff=Ff, mode=mode,
         h=hs, stats=stats, work=lambda: works(ka, exc, tpar, A, B, C, ts, ys, hs),
-        settings=MappingProxyType({"rtol": rtol, "atol": atol}),
+        settings=MappingProxyType({"rtol": rtol, "atol": atol, "record": record}),
     )
     if not stats.success and raise_on_failure:
         raise SolverError(f"{stats.message} (stopped at t = {ts[-1]:.9g} s of {t1:g} s, "

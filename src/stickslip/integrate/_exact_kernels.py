@@ -1042,28 +1042,11 @@ def solve_expm(X, Wm, G, fs, fk, lay, Abase, t0, t1, y0, dt_out, tol_e,
         if chatter >= max_chatter:
             status = STATUS_CHATTERING
             break
-        nsw = 0
-        for j in range(m):
-            if mode_new[j] != mode[j]:
-                nsw += 1
-        if n_events + nsw > max_events:
+        nsw, n_events, ecap, ev_t, ev_j, ev_k = _commit_switches(
+            t, mode, mode_new, m, max_events, n_events, ecap, ev_t, ev_j, ev_k, counts)
+        if nsw < 0:
             status = STATUS_MAX_EVENTS
             break
-        for j in range(m):
-            if mode_new[j] != mode[j]:
-                if n_events == ecap:
-                    ecap *= 2
-                    ev_t, ev_j, ev_k = _grow_events(ev_t, ev_j, ev_k, n_events, ecap)
-                ev_t[n_events] = t
-                ev_j[n_events] = j
-                if mode_new[j] == 0:
-                    ev_k[n_events] = KIND_STICK
-                    counts[2] += 1
-                else:
-                    ev_k[n_events] = KIND_SLIP
-                    counts[3] += 1
-                n_events += 1
-                mode[j] = mode_new[j]
         if nsw > 0:
             slot, found = find_slot(mode_code(mode, m), keys, nextslot)
             if not found:
@@ -1179,6 +1162,36 @@ def _grow_events(ev_t, ev_j, ev_k, ne, cap):
     b[:ne] = ev_j[:ne]
     c[:ne] = ev_k[:ne]
     return a, b, c
+
+
+@njit(cache=True)
+def _commit_switches(t, mode, mode_new, m, max_events, n_events, ecap, ev_t, ev_j, ev_k,
+                     counts):
+    """Record the switches ``mode -> mode_new`` at ``t`` as events and adopt ``mode_new``
+    (shared by both event loops). Returns ``(nsw, n_events, ecap, ev_t, ev_j, ev_k)``;
+    ``nsw = -1`` (nothing changed) when the switches would exceed ``max_events``."""
+    nsw = 0
+    for j in range(m):
+        if mode_new[j] != mode[j]:
+            nsw += 1
+    if n_events + nsw > max_events:
+        return -1, n_events, ecap, ev_t, ev_j, ev_k
+    for j in range(m):
+        if mode_new[j] != mode[j]:
+            if n_events == ecap:
+                ecap *= 2
+                ev_t, ev_j, ev_k = _grow_events(ev_t, ev_j, ev_k, n_events, ecap)
+            ev_t[n_events] = t
+            ev_j[n_events] = j
+            if mode_new[j] == 0:
+                ev_k[n_events] = KIND_STICK
+                counts[2] += 1
+            else:
+                ev_k[n_events] = KIND_SLIP
+                counts[3] += 1
+            n_events += 1
+            mode[j] = mode_new[j]
+    return nsw, n_events, ecap, ev_t, ev_j, ev_k
 
 
 # ---------------------------------------------------------------------------------------------
@@ -1935,28 +1948,11 @@ def solve_numerical(X, Wm, G, fs, fk, cd, lay, ekind, edata, edelays, RA, RB, RC
         if chatter >= max_chatter:
             status = STATUS_CHATTERING
             break
-        nsw = 0
-        for j in range(m):
-            if mode_new[j] != mode[j]:
-                nsw += 1
-        if n_events + nsw > max_events:
+        nsw, n_events, ecap, ev_t, ev_j, ev_k = _commit_switches(
+            t, mode, mode_new, m, max_events, n_events, ecap, ev_t, ev_j, ev_k, counts)
+        if nsw < 0:
             status = STATUS_MAX_EVENTS
             break
-        for j in range(m):
-            if mode_new[j] != mode[j]:
-                if n_events == ecap:
-                    ecap *= 2
-                    ev_t, ev_j, ev_k = _grow_events(ev_t, ev_j, ev_k, n_events, ecap)
-                ev_t[n_events] = t
-                ev_j[n_events] = j
-                if mode_new[j] == 0:
-                    ev_k[n_events] = KIND_STICK
-                    counts[2] += 1
-                else:
-                    ev_k[n_events] = KIND_SLIP
-                    counts[3] += 1
-                n_events += 1
-                mode[j] = mode_new[j]
         if nsw > 0:
             slot, found = find_slot(mode_code(mode, m), keys, nextslot)
             if not found:

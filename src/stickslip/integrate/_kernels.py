@@ -11,10 +11,14 @@ p, md]``. (One dense map instead of many small matrix loops: a 2-DOF right-hand 
 ``exc`` = ``(kind, data, delays)`` (see ``excitation.py``); ``tcode``/``tpar``: treatment code
 (``friction.REGULARIZED``/``KARNOPP``) and its parameters (``[C, stick_level]`` or ``[eta]``).
 
-State ``y = [q, v]`` (2n). The RHS also returns three powers (W): ``P_in`` (work rate of the
-track on the structure, ``sum_e F_e beta_e . u'``), ``P_fric`` (``sum_j Ff_j vrel_j``) and
-``P_visc`` (``sum_d c_d vrel_d^2``), integrated alongside the state with the same RK weights so
-that the energy balance ``E(t) - E(0) = W_in - W_fric - W_visc`` can be checked (DESIGN.md §4).
+State ``y = [q, v]`` (2n). `powers` gives, at a state the RHS just evaluated, ``P_in`` (work
+rate of the track on the structure, ``sum_e F_e beta_e . u'``), ``P_fric`` (``sum_j Ff_j
+vrel_j``) and ``P_visc`` (``sum_d c_d vrel_d^2``); the `work_integrals_*` kernels integrate them
+over each accepted step with the step's own stages and weights -- on demand, outside the timed
+solve -- so that ``E(t) - E(0) = W_in - W_fric - W_visc`` can be checked (DESIGN.md §4).
+
+The treatment and the sizes are compile-time constants of the solvers (`rk_solve_regularized`,
+`rk_solve_karnopp`; ``dims``): measured, runtime branches and sizes cost 30% and 15%.
 """
 
 from __future__ import annotations

@@ -553,7 +553,7 @@ def reproduce(
     Reproduction
     """
     from . import plotting as P
-    from .sweep import Processes, omega_grid, readable, sweep
+    from .sweep import Processes, omega_grid, sweep
 
     tic = time.perf_counter()
     outdir = Path(out)
@@ -665,19 +665,16 @@ def reproduce(
     with atomic_write(outdir / "report.md") as tmp:
         Path(tmp).write_text(doc.markdown(), encoding="utf-8")
     files["report.md"] = outdir / "report.md"
-    readable(outdir / "report.md")
     with atomic_write(outdir / "report.html") as tmp:
         Path(tmp).write_text(doc.html("stickslip: reproduction of Oprea et al. 2025", outdir),
                              encoding="utf-8")
     files["report.html"] = outdir / "report.html"
-    readable(outdir / "report.html")
     study = {"comparison": cmp_.to_dict(), "fig8_summary": summary8, "eta_study": eta_rows,
              "C_study": c_rows, "reference": ref_label, "timings_s": timings,
              "elapsed_s": elapsed}
     with atomic_write(outdir / "study.json") as tmp:
         Path(tmp).write_text(json.dumps(_jsonable(study), indent=2), encoding="utf-8")
     files["study.json"] = outdir / "study.json"
-    readable(outdir / "study.json")
     return Reproduction(out=outdir, files=files, comparison=cmp_, fig8=ds8,
                         elapsed_s=time.perf_counter() - tic, timings=timings)
 

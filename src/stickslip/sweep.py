@@ -951,18 +951,8 @@ def write_dataset(ds, path) -> None:
         return
     from .io import atomic_write
 
-    with atomic_write(p) as tmp:
+    with atomic_write(p) as tmp:  # (it gives the file the usual umask permissions)
         ds.to_netcdf(tmp, engine=netcdf_engine())
-    readable(p)
-
-
-def readable(path) -> None:
-    """Give a file written through a private temporary file the usual permissions
-    (``0666 & ~umask``, as ``open`` would), not the temporary file's 0600."""
-    mask = os.umask(0)
-    os.umask(mask)
-    with contextlib.suppress(OSError):
-        os.chmod(path, 0o666 & ~mask)
 
 
 def netcdf_engine() -> str:

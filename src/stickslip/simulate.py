@@ -143,9 +143,12 @@ def simulate(
     args = (dims, ka, exc, tpar, A, B, C, E, tab.error_order)
     _warm_up(solver, args, y0)
     tic = time.perf_counter()
-    ts, ys, hs, counts, status = solver(
+    ts, ys, counts, status = solver(
         *args, t0, t1, y0, rtol, atol, first_step or 0.0, max_step, max_steps, record)
     wall = time.perf_counter() - tic
+    hs = np.full(ts.size, np.nan)  # h = t_new - t exactly, so the differences are the steps
+    if record:
+        hs[1:] = np.diff(ts)
     u, du, acc, vrel, Ff = evaluate(ka, exc, tpar, ts, ys)
     mode = _modes(treatment, vrel, Ff, system.f_kinetic)
     stats = Stats(n_steps=int(counts[0]), n_rejected=int(counts[1]), nfev=int(counts[2]),

@@ -323,9 +323,10 @@ def _rk_solve(dims, ka, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
     MIN_FACTOR 0.2, MAX_FACTOR 10, no growth right after a rejection), same minimum step
     (``10 * spacing(t)``). ``first_step <= 0`` selects the initial step automatically.
 
-    Returns ``(ts, ys, hs, counts, status)``: accepted times (N,), states (N, 2n), step sizes
-    (N,; ``hs[0]`` is NaN), ``counts = [n_steps, n_rejected, nfev]`` and a status code. With ``record`` False only the
-    first and last rows are kept.
+    Returns ``(ts, ys, counts, status)``: accepted times (N,), states (N, 2n),
+    ``counts = [n_steps, n_rejected, nfev]`` and a status code. The step sizes are not stored:
+    ``h = t_new - t`` exactly, so ``np.diff(ts)`` gives them bit for bit. With ``record``
+    False only the first and last rows are kept.
     """
     L, Wm, G, fs, fk, cd, lay = ka
     ekind, edata, edelays = exc
@@ -379,11 +380,9 @@ def _rk_solve(dims, ka, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
     cap = 1024 if record else 2
     ts = np.empty(cap)
     ys = np.empty((cap, ny))
-    hs = np.empty(cap)
     ts[0] = t0
     for i in range(ny):
         ys[0, i] = y[i]
-    hs[0] = np.nan
     nrow = 1
     t = t0
     n_steps = 0
@@ -458,11 +457,9 @@ def _rk_solve(dims, ka, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
                 cap *= 2
                 ts2 = np.empty(cap)
                 ys2 = np.empty((cap, ny))
-                hs2 = np.empty(cap)
                 ts2[:nrow] = ts[:nrow]
                 ys2[:nrow] = ys[:nrow]
-                hs2[:nrow] = hs[:nrow]
-                ts, ys, hs = ts2, ys2, hs2
+                ts, ys = ts2, ys2
             row = nrow
             nrow += 1
         else:
@@ -471,9 +468,8 @@ def _rk_solve(dims, ka, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
         ts[row] = t
         for i in range(ny):
             ys[row, i] = y[i]
-        hs[row] = h
     counts = np.array([n_steps, n_rej, nfev], dtype=np.int64)
-    return ts[:nrow], ys[:nrow], hs[:nrow], counts, status
+    return ts[:nrow], ys[:nrow], counts, status
 
 
 @njit(cache=True)

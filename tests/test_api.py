@@ -8,7 +8,7 @@ import pytest
 
 from stickslip import (
     Harmonic, HarmonicSum, Karnopp, ModelError, Regularized, SampledTrack, SolverError,
-    seed_2dof, simulate,
+    simulate,
 )
 
 

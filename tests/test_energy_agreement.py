@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from stickslip import Harmonic, Karnopp, Regularized, seed_2dof, simulate
+from stickslip import Karnopp, Regularized, seed_2dof, simulate
 
 TREATMENTS = [Regularized(9000.0), Karnopp(1e-6)]
 

@@ -7,7 +7,7 @@ import pytest
 from ref_scipy_rk import karnopp_forces
 from scipy.optimize import lsq_linear
 
-from stickslip import Harmonic, Karnopp, Regularized, seed_2dof, simulate
+from stickslip import Harmonic, Karnopp, Regularized, simulate
 from stickslip.friction import seed_printed_stick_forces
 from stickslip.integrate._kernels import box_solve
 

@@ -10,7 +10,7 @@ import pytest
 from ref_scipy_rk import make_tanh_rhs, solve_seed
 from scipy.integrate import solve_ivp
 
-from stickslip import Harmonic, Regularized, simulate
+from stickslip import Regularized, simulate
 
 
 @pytest.fixture(scope="module")

@@ -160,7 +160,6 @@ class Exact:
 
 Treatment = Regularized | Karnopp | Exact
 
-TREATMENTS = {"tanh": Regularized, "regularized": Regularized, "karnopp": Karnopp, "exact": Exact}
 
 
 def seed_printed_stick_forces(system, q, v, x, xdot, xddot, eta):

@@ -398,7 +398,7 @@ def fig8_time_ratio(ds, *, stick=None):
                                  amplitude=A, element=el) * 100, color=c,
                                  ls=("-", "--", ":")[j % 3], lw=1.0,
                                  label=f"A = {A * 1e3:g} mm, {el}")
-        axes[2].set_ylabel(f"stick time, Karnopp\n[% of run]")
+        axes[2].set_ylabel("stick time, Karnopp\n[% of run]")
         axes[2].set_title(f"stick time of each stage (Karnopp, η = "
                           f"{float(ds.attrs.get('eta', 1e-6)):g} m/s, {sk.omega.size} ω): long "
                           "stick makes the regularized model expensive", fontsize=8)

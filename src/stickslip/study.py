@@ -798,7 +798,7 @@ def _report(cmp_, ds8, dse, summary8, eta_rows, c_rows, ref_label, has_exact, ti
     d.fig(Path("fig_eta_study.png"), "η study - Karnopp RHS evaluations, stick time and "
           "max |y2| vs ω for η = 1e-4, 1e-5, 1e-6 m/s")
     head = ["case", "η [m/s]", "status", "RHS evals", "wall [ms]", "stick primary [%]",
-            "stick secondary [%]", "max |y2| [mm]", f"max |Δy|/max|y| vs ref [%]",
+            "stick secondary [%]", "max |y2| [mm]", "max |Δy|/max|y| vs ref [%]",
             "max |Δvrel| vs ref [m/s]", "max |Δ stick| [pp]"]
     d.table(head, [_row_cells(r, "eta") for r in eta_rows],
             f"Karnopp for each η (reference: {ref_label})")

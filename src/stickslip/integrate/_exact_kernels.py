@@ -1200,7 +1200,6 @@ def _commit_switches(t, mode, mode_new, m, max_events, n_events, ecap, ev_t, ev_
 @njit(cache=True)
 def _fill_x(xkind, t, y, n, Abase, ekind, edata, edelays, zin, x):
     """The extended state at (t, y): expm layout (xkind 0) or inputs layout (xkind 1)."""
-    nx = x.size
     for i in range(2 * n):
         x[i] = y[i]
     _fill_inputs(xkind, t, n, Abase, ekind, edata, edelays, zin, x)
@@ -1576,7 +1575,6 @@ def solve_numerical(X, Wm, G, fs, fk, cd, lay, ekind, edata, edelays, RA, RB, RC
     tstep = t0
     hstep = 1.0
     fa = np.zeros(nev_max)
-    fbv = np.zeros(nev_max)
     smp = np.zeros((nev_max, 9))
     armed = np.zeros(nev_max, np.bool_)
     etol = np.zeros(nev_max)

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import ModelError, check_finite
-from .components import Body, BodyPoint, Damper, Element, FrictionElement, Spring, TrackPoint
+from .components import Body, Damper, Element, FrictionElement, Spring, TrackPoint
 
 
 @dataclass(frozen=True, slots=True)

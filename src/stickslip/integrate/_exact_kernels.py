@@ -43,7 +43,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ._kernels import box_solve, input_eval
+from ._kernels import box_solve, initial_step, initial_step_h0, input_eval, step_factor
 
 STATUS_SUCCESS = 0
 STATUS_MAX_STEPS = 1
@@ -1658,8 +1658,7 @@ def solve_numerical(X, Wm, G, fs, fk, cd, lay, ekind, edata, edelays, RA, RB, RC
                 d1 += (Kst[0, i] / sc) ** 2
             d0 = math.sqrt(d0 / n2)
             d1 = math.sqrt(d1 / n2)
-            h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
-            h0 = min(h0, t1 - t)
+            h0 = initial_step_h0(d0, d1, t1 - t)
             for i in range(ny):
                 ytmp[i] = y[i] + h0 * Kst[0, i]
             _rhs_num(t + h0, ytmp, slot, X, cAcc, cF, cd, lay, mode, ekind, edata, edelays,
@@ -1670,11 +1669,7 @@ def solve_numerical(X, Wm, G, fs, fk, cd, lay, ekind, edata, edelays, RA, RB, RC
                 sc = atol + abs(y[i]) * rtol
                 d2 += ((Kst[1, i] - Kst[0, i]) / sc) ** 2
             d2 = math.sqrt(d2 / n2) / h0
-            if d1 <= 1e-15 and d2 <= 1e-15:
-                h1 = max(1e-6, h0 * 1e-3)
-            else:
-                h1 = (0.01 / max(d1, d2)) ** (1.0 / 8.0)
-            h_abs = min(100.0 * h0, h1, t1 - t, max_step)
+            h_abs = initial_step(h0, d1, d2, 7, t1 - t, max_step)  # DOP853: error order 7
         event = False
         while t < t1:
             if n_steps >= max_steps:
@@ -1725,19 +1720,9 @@ def solve_numerical(X, Wm, G, fs, fk, cd, lay, ekind, edata, edelays, RA, RB, RC
                     error_norm = 0.0
                 else:
                     error_norm = h * e5 / math.sqrt((e5 + 0.01 * e3) * n2)
+                h_abs *= step_factor(error_norm, exponent, rejected)
                 if error_norm < 1.0:
-                    if error_norm == 0.0:
-                        factor = 10.0
-                    else:
-                        factor = min(10.0, 0.9 * error_norm ** exponent)
-                    if rejected:
-                        factor = min(1.0, factor)
-                    h_abs *= factor
                     break
-                if error_norm != error_norm:
-                    h_abs *= 0.2
-                else:
-                    h_abs *= max(0.2, 0.9 * error_norm ** exponent)
                 rejected = True
                 n_rej += 1
             if status != STATUS_SUCCESS:

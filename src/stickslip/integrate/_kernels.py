@@ -305,6 +305,43 @@ def powers(L, cd, lay, z, rv, F):
     return p_in, p_fr, p_vi
 
 
+@njit(cache=True, inline="always")
+def initial_step_h0(d0, d1, interval):
+    """First guess of scipy's ``select_initial_step`` (Hairer-Norsett-Wanner II.4) from the RMS
+    norms of ``y0`` and ``f(t0, y0)`` in units of the tolerance."""
+    h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
+    return min(h0, interval)
+
+
+@njit(cache=True, inline="always")
+def initial_step(h0, d1, d2, error_order, interval, max_step):
+    """scipy's initial step from the guess ``h0`` and the norm ``d2`` of the derivative's change
+    over it (``select_initial_step``)."""
+    if d1 <= 1e-15 and d2 <= 1e-15:
+        h1 = max(1e-6, h0 * 1e-3)
+    else:
+        h1 = (0.01 / max(d1, d2)) ** (1.0 / (error_order + 1))
+    return min(100 * h0, h1, interval, max_step)
+
+
+@njit(cache=True, inline="always")
+def step_factor(error_norm, exponent, rejected):
+    """The factor for the step size after a try with this error norm (scipy's ``RungeKutta``
+    rules; the try is accepted iff ``error_norm < 1``): at most MAX_FACTOR, no growth right
+    after a rejection, at least MIN_FACTOR on rejection (also for a NaN norm)."""
+    if error_norm < 1.0:
+        if error_norm == 0.0:
+            factor = MAX_FACTOR
+        else:
+            factor = min(MAX_FACTOR, SAFETY * error_norm ** exponent)
+        if rejected:
+            factor = min(1.0, factor)
+        return factor
+    if error_norm != error_norm:  # NaN: shrink as hard as allowed
+        return MIN_FACTOR
+    return max(MIN_FACTOR, SAFETY * error_norm ** exponent)
+
+
 @njit(cache=True)
 def _rms(x):
     s = 0.0
@@ -357,11 +394,7 @@ def _rk_solve(dims, ka, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
         for i in range(ny):
             err[i] = Kst[0, i] / (atol + abs(y[i]) * rtol)
         d1 = _rms(err)
-        if d0 < 1e-5 or d1 < 1e-5:
-            h0 = 1e-6
-        else:
-            h0 = 0.01 * d0 / d1
-        h0 = min(h0, interval)
+        h0 = initial_step_h0(d0, d1, interval)
         for i in range(ny):
             ytmp[i] = y[i] + h0 * Kst[0, i]
         rhs(t0 + h0, ytmp, n, m, r, L, Wm, G, fs, fk, cd, lay, ekind, edata, edelays, tcode,
@@ -370,11 +403,7 @@ def _rk_solve(dims, ka, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
         for i in range(ny):
             err[i] = (Kst[ns, i] - Kst[0, i]) / (atol + abs(y[i]) * rtol)
         d2 = _rms(err) / h0
-        if d1 <= 1e-15 and d2 <= 1e-15:
-            h1 = max(1e-6, h0 * 1e-3)
-        else:
-            h1 = (0.01 / max(d1, d2)) ** (1.0 / (error_order + 1))
-        h_abs = min(100 * h0, h1, interval, max_step)
+        h_abs = initial_step(h0, d1, d2, error_order, interval, max_step)
     exponent = -1.0 / (error_order + 1)
 
     cap = 1024 if record else 2
@@ -430,19 +459,9 @@ def _rk_solve(dims, ka, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
                     acc += E[j] * Kst[j, i]
                 err[i] = acc * h / (atol + max(abs(y[i]), abs(ynew[i])) * rtol)
             error_norm = _rms(err)
+            h_abs *= step_factor(error_norm, exponent, rejected)
             if error_norm < 1.0:
-                if error_norm == 0.0:
-                    factor = MAX_FACTOR
-                else:
-                    factor = min(MAX_FACTOR, SAFETY * error_norm ** exponent)
-                if rejected:
-                    factor = min(1.0, factor)
-                h_abs *= factor
                 break
-            if error_norm != error_norm:  # NaN: shrink as hard as allowed
-                h_abs *= MIN_FACTOR
-            else:
-                h_abs *= max(MIN_FACTOR, SAFETY * error_norm ** exponent)
             rejected = True
             n_rej += 1
         if status != STATUS_SUCCESS:

@@ -46,18 +46,10 @@ sys.path.insert(0, str(ROOT / "tests"))
 import ref_event  # noqa: E402
 
 from stickslip import Exact, Harmonic, Karnopp, seed_2dof, simulate  # noqa: E402
+from _timing import median_time  # noqa: E402  (benchmarks/ is on sys.path for a script)
 
 A, OMEGA, T_END = 0.02, 5.0, 10.0
 EXC = Harmonic(A, OMEGA)
-
-
-def median_time(fn, repeat):
-    times, out = [], None
-    for _ in range(repeat):
-        tic = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - tic)
-    return statistics.median(times), out
 
 
 class ExactInterpolant:

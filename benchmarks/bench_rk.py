@@ -28,15 +28,7 @@ sys.path.insert(0, str(ROOT / "tests"))
 from ref_scipy_rk import solve_seed  # noqa: E402
 
 from stickslip import Harmonic, Karnopp, Regularized, seed_2dof, simulate  # noqa: E402
-
-
-def median_time(fn, repeat):
-    times, out = [], None
-    for _ in range(repeat):
-        tic = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - tic)
-    return statistics.median(times), out
+from _timing import median_time  # noqa: E402  (benchmarks/ is on sys.path for a script)
 
 
 def main(argv=None):

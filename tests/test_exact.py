@@ -216,16 +216,22 @@ def test_seed_invariants(seed_exact):
     assert res.stats.wall_time_s < 0.05
 
 
-def test_high_frequency_matches_reference():
-    # omega = 100 rad/s (the seed's upper end): the track is the fastest mode, cells follow it
-    res = simulate(seed_2dof(), Harmonic(0.02, 100.0), Exact(), t_span=1.5)
-    grid, Y, M, events = ref_event.solve(ref_event.TwoDof(0.02, 100.0), t_end=1.5)
+def assert_matches_reference(res, Y, events):
+    """States on the output grid within 1e-9 m and 1e-8 m/s of the reference's, and the same
+    event sequence (element, kind) at times within 1e-9 s."""
     g = grid_rows(res)
     assert np.abs(res.q[g] - Y[:, :2]).max() <= 1e-9
     assert np.abs(res.v[g] - Y[:, 2:]).max() <= 1e-8
     assert [(j, k) for _, j, k in events] == [(int(e["element"]), str(e["kind"]))
                                               for e in res.events]
     assert max(abs(a[0] - b["t"]) for a, b in zip(events, res.events)) <= 1e-9
+
+
+def test_high_frequency_matches_reference():
+    # omega = 100 rad/s (the seed's upper end): the track is the fastest mode, cells follow it
+    res = simulate(seed_2dof(), Harmonic(0.02, 100.0), Exact(), t_span=1.5)
+    grid, Y, M, events = ref_event.solve(ref_event.TwoDof(0.02, 100.0), t_end=1.5)
+    assert_matches_reference(res, Y, events)
 
 
 def test_seed_result_exports(seed_exact):
@@ -244,12 +250,7 @@ def test_kinetic_below_static_matches_reference():
     res = simulate(sys_, SEED_EXC, Exact(), t_span=4.0)
     grid, Y, M, events = ref_event.solve(
         ref_event.TwoDof(0.02, 5.0, fk1=3500.0, fk2=4000.0), t_end=4.0)
-    g = grid_rows(res)
-    assert np.abs(res.q[g] - Y[:, :2]).max() <= 1e-9
-    assert np.abs(res.v[g] - Y[:, 2:]).max() <= 1e-8
-    assert [(j, k) for _, j, k in events] == [(int(e["element"]), str(e["kind"]))
-                                              for e in res.events]
-    assert max(abs(a[0] - b["t"]) for a, b in zip(events, res.events)) <= 1e-9
+    assert_matches_reference(res, Y, events)
     # stuck forces up to fs_max, slip forces at f_kinetic
     assert np.all(np.abs(res.Ff) <= sys_.fs_max)
     assert np.any(np.abs(res.Ff[res.mode == 0]) > 4000.0)

@@ -797,19 +797,13 @@ def _report(cmp_, ds8, dse, summary8, eta_rows, c_rows, ref_label, has_exact, ti
     d.h(2, "4. The η study (seed §4.2)")
     d.fig(Path("fig_eta_study.png"), "η study - Karnopp RHS evaluations, stick time and "
           "max |y2| vs ω for η = 1e-4, 1e-5, 1e-6 m/s")
-    head = ["case", "η [m/s]", "status", "RHS evals", "wall [ms]", "stick primary [%]",
-            "stick secondary [%]", "max |y2| [mm]", "max |Δy|/max|y| vs ref [%]",
-            "max |Δvrel| vs ref [m/s]", "max |Δ stick| [pp]"]
-    d.table(head, [_row_cells(r, "eta") for r in eta_rows],
+    d.table(_study_head("η [m/s]"), [_row_cells(r, "eta") for r in eta_rows],
             f"Karnopp for each η (reference: {ref_label})")
 
     d.h(2, "5. The C study (seed §4.3)")
     d.fig(Path("fig_C_study.png"), "C study - tanh RHS evaluations, creep while 'stuck' and "
           f"error against the reference ({ref_label}) vs C")
-    head = ["case", "C [s/m]", "status", "RHS evals", "wall [ms]", "stick primary [%]",
-            "stick secondary [%]", "max |y2| [mm]", "max |Δy|/max|y| vs ref [%]",
-            "max |Δvrel| vs ref [m/s]", "max |Δ stick| [pp]"]
-    d.table(head, [_row_cells(r, "C") for r in c_rows],
+    d.table(_study_head("C [s/m]"), [_row_cells(r, "C") for r in c_rows],
             f"tanh for each C (reference: {ref_label})")
 
     d.h(2, "6. What the seed could not show: errors against the exact solution")
@@ -843,6 +837,13 @@ def _report(cmp_, ds8, dse, summary8, eta_rows, c_rows, ref_label, has_exact, ti
         "Timings of this run: " + "; ".join(f"{k}: {v:.1f} s" for k, v in timings.items()),
     ])
     return d
+
+
+def _study_head(parameter: str) -> list[str]:
+    """Column headers of the η and C study tables (``_row_cells`` fills the rows)."""
+    return ["case", parameter, "status", "RHS evals", "wall [ms]", "stick primary [%]",
+            "stick secondary [%]", "max |y2| [mm]", "max |Δy|/max|y| vs ref [%]",
+            "max |Δvrel| vs ref [m/s]", "max |Δ stick| [pp]"]
 
 
 def _row_cells(r, pname) -> list[str]:

@@ -3,7 +3,7 @@ from pathlib import Path
 
 import pytest
 
-# the independent scipy references live beside the tests (tests/ref_*.py)
+# the independent references live in tests/reference/ (importable as `reference.<name>`)
 sys.path.insert(0, str(Path(__file__).parent))
 
 from stickslip import Harmonic, seed_2dof  # noqa: E402

@@ -1,4 +1,5 @@
-"""Plotting: `plot_result` and the seed figures draw labelled, legended axes; matplotlib is lazy."""
+"""Plotting: `plot_result` draws labelled, legended axes; matplotlib is lazy (the seed's
+figures: tests/seed/test_figures.py)."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ matplotlib.use("Agg")
 
 from stickslip import Harmonic, Karnopp, ModelError, Regularized, seed_2dof, simulate  # noqa: E402
 from stickslip import plotting as P  # noqa: E402
-from stickslip.sweep import Processes, sweep  # noqa: E402
+from stickslip.metrics import slip_stick_step_ratio  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -58,40 +59,9 @@ def test_plot_result_draws_into_given_axes(runs):
         P.plot_result(runs[0], "spectrum")
 
 
-def test_seed_figures_are_labelled(runs):
-    rt, rk = runs
-    w = (1.0, 2.0)
-    figs = [P.fig2_velocities(rk, t_window=w), P.fig3_friction_forces(rt, rk, t_window=w),
-            P.fig4_step_size(rt, rk, t_window=w),
-            P.fig5_relative_velocities(rt, rk, t_window=w),
-            P.fig5_relative_velocities(rt, rk, t_window=w, zoom=50),
-            P.fig7_friction_laws(rt.system, res_tanh=rt, res_karnopp=rk)]
-    for fig in figs:
-        ax = fig.axes[0]
-        _labelled(ax, xlabel=len(fig.axes) == 1)
-        assert ax.get_title() or fig.get_suptitle()
-        assert ax.get_legend() is not None or fig.legends
-    # Fig. 6 is Fig. 5 with the vertical scale x50
-    lim5 = np.diff(figs[3].axes[0].get_ylim())[0]
-    lim6 = np.diff(figs[4].axes[0].get_ylim())[0]
-    assert lim5 / lim6 == pytest.approx(50.0)
-
-
-def test_fig8_from_a_sweep():
-    ds = sweep([2.0, 20.0], [0.002, 0.02], ["tanh", "karnopp"], t_end=0.5, record=False,
-               engine=Processes(1), progress=False)
-    fig = P.fig8_time_ratio(ds)
-    top, mid = fig.axes[:2]
-    assert "ratio" in top.get_ylabel() and "RHS" in mid.get_ylabel()
-    assert fig.axes[-1].get_xlabel().startswith("track angular frequency")
-    assert len(top.lines) == 3  # two amplitudes and the ratio-1 line
-    labels = [t.get_text() for t in top.get_legend().get_texts()]
-    assert labels == ["A = 2 mm", "A = 20 mm"]
-
-
 def test_slip_stick_step_ratio(runs):
     rt, rk = runs
-    assert P.slip_stick_step_ratio(rt) > 10  # the regularized model's stiffness in stick
+    assert slip_stick_step_ratio(rt) > 10  # the regularized model's stiffness in stick
 
 
 def test_import_stickslip_does_not_import_matplotlib():

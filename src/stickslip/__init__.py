@@ -6,14 +6,14 @@ One verb, `simulate`, on a `System` (e.g. the seed paper's `seed_2dof()`), an ex
 
 from .errors import ModelError, SolverError
 from .excitation import Harmonic, HarmonicSum, SampledTrack
-from .friction import Exact, Karnopp, Regularized
 from .model import (
     SEED_TABLE1, Body, BodyPoint, Damper, FrictionElement, Spring, System, TrackPoint,
     base_excited_1dof, seed_2dof,
 )
 from .result import Result, Stats
 from .simulate import simulate
-from .study import compare, reproduce
+from .treatments import TREATMENTS, Exact, Karnopp, Regularized
+from .seed import compare, reproduce
 from .sweep import Dask, Processes, omega_grid, sweep
 
 __version__ = "0.1.0"
@@ -23,7 +23,7 @@ __all__ = [
     "System", "Body", "BodyPoint", "TrackPoint", "Spring", "Damper", "FrictionElement",
     "seed_2dof", "base_excited_1dof", "SEED_TABLE1",
     "Harmonic", "HarmonicSum", "SampledTrack",
-    "Regularized", "Karnopp", "Exact",
+    "Regularized", "Karnopp", "Exact", "TREATMENTS",
     "ModelError", "SolverError",
     "sweep", "omega_grid", "Processes", "Dask", "compare", "reproduce",
 ]

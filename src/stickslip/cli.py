@@ -12,6 +12,7 @@ import sys
 import click
 
 from .errors import ModelError, SolverError
+from .treatments import TREATMENTS
 
 EXIT_BAD_INPUT = 2
 EXIT_SOLVER_FAILED = 3
@@ -24,7 +25,7 @@ def cli() -> None:
 
 
 @cli.command()
-@click.option("--treatment", required=True, type=click.Choice(["tanh", "karnopp", "exact"]),
+@click.option("--treatment", required=True, type=click.Choice(list(TREATMENTS)),
               help="Friction treatment: the seed's continuous tanh law, its Karnopp switch "
                    "model, or exact event-driven Coulomb friction.")
 @click.option("--amplitude", required=True, type=float, help="Track amplitude A in m (seed: 0.002 or 0.02).")
@@ -56,10 +57,11 @@ def simulate(treatment, amplitude, omega, t_end, rtol, atol, eta, C, integrator,
     Example: stickslip simulate --treatment karnopp --amplitude 0.02 --omega 5 --t-end 10
     --out run.csv --summary run.json
     """
-    from . import Exact, Harmonic, Karnopp, Regularized, seed_2dof
+    from . import Harmonic, seed_2dof
     from . import simulate as run
     from .errors import check_finite, check_positive
     from .io import atomic_write, check_writable
+    from .treatments import make_treatment
 
     # validate here too, so that each message names the command-line option
     check_finite("--amplitude", amplitude, "the track amplitude A in m")
@@ -82,10 +84,10 @@ def simulate(treatment, amplitude, omega, t_end, rtol, atol, eta, C, integrator,
     if summary is not None:
         check_writable(summary, "--summary")
     system = seed_2dof(m1=m1, m2=m2, k1=k1, k2=k2, fs_max1=fs_max1, fs_max2=fs_max2)
-    tr = {"tanh": lambda: Regularized(C), "karnopp": lambda: Karnopp(eta), "exact": Exact}[treatment]()
+    tr = make_treatment(treatment, {"C": C, "eta": eta, "dt_out": dt_out})
     try:
         res = run(system, Harmonic(amplitude, omega), tr, t_span=t_end, rtol=rtol, atol=atol,
-                  integrator=integrator, dt_out=dt_out, max_steps=max_steps)
+                  integrator=integrator, max_steps=max_steps)
         failure = None
     except SolverError as exc:  # keep what was computed: write it, then fail
         res, failure = exc.result, exc
@@ -271,9 +273,16 @@ def sweep(amplitudes, omega_min, omega_max, n_omega, grid, treatments, t_end, rt
     names = [p[0] for p in params]
     if len(set(names)) != len(names):
         raise ModelError(f"`--param` names a parameter twice: {names}.")
-    ds = run(omega_grid(omega_min, omega_max, n_omega, grid), amplitudes, treatments,
-             params=dict(params), t_end=t_end, rtol=rtol, atol=atol, integrator=integrator,
-             eta=eta, C=C, max_steps=max_steps, record=not no_record, repeat=repeat,
+    axes = {"amplitude": amplitudes, "omega": omega_grid(omega_min, omega_max, n_omega, grid)}
+    for name, values in params:
+        if name in axes:
+            raise ModelError(f"`--param {name}=...`: {name} is already an axis (use "
+                             f"--{'amplitudes' if name == 'amplitude' else 'omega-min/max'}).")
+        axes[name] = values
+    fixed = {k: v for k, v in (("C", C), ("eta", eta), ("t_end", t_end), ("rtol", rtol),
+                               ("atol", atol), ("integrator", integrator),
+                               ("max_steps", max_steps)) if k not in axes}
+    ds = run(axes, treatments, fixed=fixed, record=not no_record, repeat=repeat,
              min_time_s=min_time, batch_size=batch_size, resume=not fresh, out=out,
              engine=_engine(workers, scheduler, dask_workers), progress=not quiet)
     click.echo(_sweep_line(ds, out))
@@ -318,7 +327,7 @@ def compare(amplitude, omega, t_end, treatments, eta, C, rtol, atol, integrator,
 
     Example: stickslip compare --amplitude 0.02 --omega 5 --t-end 10
     """
-    from .study import compare as run
+    from .seed import compare as run
 
     _check_flags(positive=[("--omega", omega), ("--t-end", t_end), ("--rtol", rtol),
                            ("--atol", atol), ("--eta", eta), ("--C", C),
@@ -350,7 +359,7 @@ def reproduce(out, n_omega, n_omega_study, min_time, timing_workers, fresh, work
 
     Example: stickslip reproduce --out repro   (then open repro/report.html)
     """
-    from .study import reproduce as run
+    from .seed import reproduce as run
 
     _check_flags(counts=[("--n-omega", n_omega), ("--n-omega-study", n_omega_study),
                          ("--timing-workers", timing_workers)])

@@ -38,12 +38,7 @@ def check_positive(name: str, value: Any, meaning: str, *, allow_zero: bool = Fa
 
     ``meaning`` completes the sentence "`name` (value) must be > 0: it is ...".
     """
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ModelError(f"`{name}` ({value!r}) must be a number: it is {meaning}.") from None
-    if not math.isfinite(x):
-        raise ModelError(f"`{name}` ({value!r}) must be finite: it is {meaning}.")
+    x = check_finite(name, value, meaning)
     if allow_zero:
         if x < 0.0:
             raise ModelError(f"`{name}` ({value!r}) must be >= 0: it is {meaning}.")
@@ -53,7 +48,11 @@ def check_positive(name: str, value: Any, meaning: str, *, allow_zero: bool = Fa
 
 
 def check_finite(name: str, value: Any, meaning: str) -> float:
-    """Return ``value`` as a finite float, or raise a `ModelError` naming ``name``."""
+    """Return ``value`` as a finite float, or raise a `ModelError` naming ``name``.
+
+    Booleans and strings are refused (``True`` is not a tolerance, ``"1"`` not a time)."""
+    if isinstance(value, bool | str | bytes):
+        raise ModelError(f"`{name}` ({value!r}) must be a number: it is {meaning}.")
     try:
         x = float(value)
     except (TypeError, ValueError):
@@ -61,3 +60,12 @@ def check_finite(name: str, value: Any, meaning: str) -> float:
     if not math.isfinite(x):
         raise ModelError(f"`{name}` ({value!r}) must be finite: it is {meaning}.")
     return x
+
+
+def check_count(name: str, value: Any, minimum: int = 1) -> int:
+    """Return ``value`` as an int >= ``minimum`` (an integer, not a bool or a float)."""
+    import numpy as np
+
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < minimum:
+        raise ModelError(f"`{name}` ({value!r}) must be an integer >= {minimum}.")
+    return int(value)

@@ -1,8 +1,8 @@
 """Track inputs: the prescribed vertical profile ``x(t)`` under the first wheelset.
 
-Each excitation gives exact ``x, x', x''`` and packs itself into arrays a compiled kernel reads
-(``kernel_arrays()`` -> ``(kind, data)``, evaluated by ``integrate._kernels.input_eval``).
-Input channel ``i`` of a `System` sees ``x(t - tau_i)`` with the system's ``input_delays``.
+Each excitation gives exact ``x, x', x''`` and packs itself into the `KernelInput` a compiled
+kernel reads (`kernel_input`; evaluated by ``integrate._inputs.input_eval``). Input channel
+``i`` of a `System` sees ``x(t - tau_i)`` with the system's ``input_delays``.
 
 * `Harmonic` -- ``x = A sin(omega t + phase)``, the seed's input (its Eq. 11).
 * `HarmonicSum` -- a sum of harmonics (still exactly propagated by the exact solver).
@@ -17,9 +17,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import ModelError, check_finite, check_positive
+from .integrate.contracts import HARMONIC, SPLINE, KernelInput
 
-HARMONIC_KIND = 0
-SPLINE_KIND = 1
 
 
 @dataclass(frozen=True, slots=True)
@@ -32,9 +31,9 @@ class Harmonic:
     0.1
     """
 
-    amplitude: float
-    omega: float
-    phase: float = 0.0
+    amplitude: float = field(metadata={"unit": "m", "doc": "track amplitude A"})
+    omega: float = field(metadata={"unit": "rad/s", "doc": "track angular frequency"})
+    phase: float = field(default=0.0, metadata={"unit": "rad", "doc": "phase"})
 
     def __post_init__(self) -> None:
         object.__setattr__(
@@ -51,8 +50,8 @@ class Harmonic:
     def terms(self) -> tuple["Harmonic", ...]:
         return (self,)
 
-    def kernel_arrays(self) -> tuple[int, np.ndarray]:
-        return HarmonicSum((self,)).kernel_arrays()
+    def kernel_data(self) -> tuple[int, np.ndarray]:
+        return HarmonicSum((self,)).kernel_data()
 
     def displacement(self, t):
         return self.amplitude * np.sin(self.omega * np.asarray(t) + self.phase)
@@ -76,9 +75,9 @@ class HarmonicSum:
             raise ModelError(f"`terms` ({self.terms!r}) must be a non-empty tuple of Harmonic.")
         object.__setattr__(self, "terms", terms)
 
-    def kernel_arrays(self) -> tuple[int, np.ndarray]:
+    def kernel_data(self) -> tuple[int, np.ndarray]:
         data = np.array([[h.amplitude, h.omega, h.phase] for h in self.terms], dtype=float)
-        return HARMONIC_KIND, data
+        return HARMONIC, data
 
     def displacement(self, t):
         return sum(h.displacement(t) for h in self.terms)
@@ -128,18 +127,18 @@ class SampledTrack:
         object.__setattr__(self, "x", x)
         object.__setattr__(self, "_data", data)
 
-    def kernel_arrays(self) -> tuple[int, np.ndarray]:
-        return SPLINE_KIND, self._data
+    def kernel_data(self) -> tuple[int, np.ndarray]:
+        return SPLINE, self._data
 
     def _eval(self, t, der):
-        from .integrate._kernels import input_eval
+        from .integrate._inputs import input_eval
 
         t = np.atleast_1d(np.asarray(t, dtype=float))
         out = np.empty((3, t.size))
         buf, zero = np.empty(3), np.zeros(1)
         data = np.array(self._data)
         for i, ti in enumerate(t):
-            input_eval(SPLINE_KIND, data, zero, ti, buf, 0)
+            input_eval(SPLINE, data, zero, ti, buf, 0)
             out[:, i] = buf
         return out[der]
 
@@ -154,3 +153,15 @@ class SampledTrack:
 
 
 Excitation = Harmonic | HarmonicSum | SampledTrack
+
+
+def is_excitation(obj) -> bool:
+    return isinstance(obj, Harmonic | HarmonicSum | SampledTrack)
+
+
+def kernel_input(excitation, delays) -> KernelInput:
+    """The `KernelInput` of ``excitation`` seen by channels delayed by ``delays`` (s): writable,
+    C-contiguous float64 copies (one compiled signature for every input)."""
+    kind, data = excitation.kernel_data()
+    return KernelInput(kind, np.array(data, dtype=float, order="C"),
+                       np.array(delays, dtype=float))

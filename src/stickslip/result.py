@@ -2,7 +2,7 @@
 
 Rows are the recorded instants: every accepted step for the Runge-Kutta treatments; the output
 grid plus both sides of every event for `Exact`. Units are SI (m, m/s, N, s). Signs follow
-DESIGN.md §1: displacements up positive; ``vrel`` of an element is ``d/dt (z_P - z_Q)``; its
+``docs/design.md`` ("Conventions"): displacements up positive; ``vrel`` of an element is ``d/dt (z_P - z_Q)``; its
 force is positive when it resists positive relative motion (``Ff = FsMax sign(vrel)`` while
 slipping); ``mode`` is 0 while stuck and ``sign(vrel)`` while slipping.
 """
@@ -15,16 +15,9 @@ from typing import Any, Mapping
 
 import numpy as np
 
-STATUS_MESSAGES = {
-    "success": "The simulation reached the end of its time span.",
-    "max_steps": "The maximum number of solver steps was reached. Try increasing `max_steps` "
-    "(or loosen `rtol`/`atol`).",
-    "step_too_small": "The step size fell below 10 x the spacing of floating-point numbers at t: "
-    "the problem is too stiff for this explicit integrator at these tolerances.",
-    "max_events": "The maximum number of events was reached. Try increasing `max_events`.",
-    "chattering": "Events accumulate at one instant (Zeno/chattering): the friction elements "
-    "switch endlessly without time advancing.",
-}
+from .codes import EVENT_KINDS, STATUS_MESSAGES, status_name
+from .treatments import treatment_values
+
 
 
 @dataclass(frozen=True, slots=True)
@@ -127,7 +120,8 @@ class Result:
 
     @property
     def energy(self) -> np.ndarray:
-        """Mechanical energy (N,) in J: kinetic + spring (gravity omitted, DESIGN.md §1)."""
+        """Mechanical energy (N,) in J: kinetic + spring (gravity omitted: displacements are
+        from static equilibrium)."""
         sp = self.system.springs
         z = self.q @ sp.W + self.u @ sp.Beta.T
         kin = 0.5 * np.einsum("ij,jk,ik->i", self.v, self.system.M, self.v)
@@ -245,12 +239,13 @@ class Result:
             df.to_csv(tmp, index=False, float_format="%.17g", na_rep="")
 
     def max_abs(self) -> dict[str, float]:
-        """Largest ``|y_i|`` per DOF and ``|Ff_j|`` per friction element."""
-        self._require_record("max_abs()")
-        out = {nm: float(np.max(np.abs(self.q[:, i])))
-               for i, nm in enumerate(self.system.dof_names)}
-        for j in range(self.system.n_friction):
-            out[f"Ff{j + 1}"] = float(np.max(np.abs(self.Ff[:, j]))) if self.t.size else 0.0
+        """Largest ``|y_i|`` per DOF and ``|Ff_j|`` per friction element
+        (`stickslip.metrics.max_abs` as a dict keyed by DOF names and ``Ff1, Ff2, ...``)."""
+        from .metrics import max_abs
+
+        y, f = max_abs(self)
+        out = {nm: float(y[i]) for i, nm in enumerate(self.system.dof_names)}
+        out.update({f"Ff{j + 1}": float(f[j]) for j in range(f.size)})
         return out
 
     def summary(self) -> dict[str, Any]:
@@ -261,7 +256,7 @@ class Result:
         sf = self.stick_fraction() if full else None
         out = {
             "treatment": self.treatment.name,
-            "treatment_parameters": _treatment_params(self.treatment),
+            "treatment_parameters": treatment_values(self.treatment),
             "integrator": st.integrator,
             "status": st.status,
             "t_start": float(self.t[0]),
@@ -308,7 +303,64 @@ Result.work = property(_work, doc="Cumulative work (N, 3) in J: track, friction,
 EVENT_DTYPE = np.dtype([("t", "f8"), ("element", "i8"), ("kind", "U5")])
 
 
-def _treatment_params(tr) -> dict[str, Any]:
-    from dataclasses import fields
 
-    return {f.name: getattr(tr, f.name) for f in fields(tr)}
+
+@dataclass(frozen=True, slots=True, eq=False)
+class RunOutput:
+    """What a solver driver (``integrate/rk.py``, ``integrate/exact.py``) hands to `build_result`.
+
+    ``status`` is a kernel status code (``stickslip.codes``); ``events`` holds the event times,
+    elements and kind codes; ``detail`` is appended to the failure message; ``t_stop`` is the
+    time the run reached.
+    """
+
+    t: np.ndarray
+    y: np.ndarray
+    a: np.ndarray
+    u: np.ndarray
+    du: np.ndarray
+    vrel: np.ndarray
+    Ff: np.ndarray
+    mode: np.ndarray
+    h: np.ndarray
+    work: Any
+    n_steps: int
+    n_rejected: int
+    nfev: int
+    wall_time_s: float
+    status: int
+    integrator: str
+    settings: Mapping[str, Any]
+    t_stop: float
+    is_event: np.ndarray | None = None
+    event_t: np.ndarray | None = None
+    event_element: np.ndarray | None = None
+    event_kind: np.ndarray | None = None
+    detail: str = ""
+
+
+def build_result(system, excitation, treatment, run: RunOutput) -> Result:
+    """The one place a `Result` is made from a solver's output."""
+    n = system.n_dof
+    ne = 0 if run.event_t is None else run.event_t.size
+    events = np.zeros(ne, dtype=EVENT_DTYPE)
+    by_kind: dict[str, int] = {}
+    if ne:
+        events["t"] = run.event_t
+        events["element"] = run.event_element
+        events["kind"] = [EVENT_KINDS[int(k)] for k in run.event_kind]
+    if run.event_t is not None:
+        by_kind = {name: int(np.count_nonzero(run.event_kind == code))
+                   for code, name in EVENT_KINDS.items()}
+    stats = Stats(n_steps=int(run.n_steps), n_rejected=int(run.n_rejected), nfev=int(run.nfev),
+                  n_events=ne, wall_time_s=float(run.wall_time_s),
+                  status=status_name(run.status), integrator=run.integrator,
+                  events_by_kind=MappingProxyType(by_kind))
+    return Result(
+        system=system, excitation=excitation, treatment=treatment,
+        t=run.t, q=np.ascontiguousarray(run.y[:, :n]), v=np.ascontiguousarray(run.y[:, n:2 * n]),
+        a=run.a, u=run.u, du=run.du, vrel=run.vrel, Ff=run.Ff,
+        mode=np.ascontiguousarray(run.mode, dtype=np.int8), h=run.h, stats=stats,
+        is_event=None if run.is_event is None else np.array(run.is_event, dtype=bool),
+        events=events, settings=MappingProxyType(dict(run.settings)), work=run.work,
+    )

@@ -1,23 +1,46 @@
-"""The one verb: ``simulate(system, excitation, treatment, *, t_span, ...) -> Result``."""
+"""The one verb: ``simulate(system, excitation, treatment, *, t_span, ...) -> Result``.
+
+`simulate` checks what every treatment uses (time span, initial state, tolerances and step
+controls of the integrators, ``record``), then hands the run to the driver of the treatment's
+solver family (``integrate/rk.py`` or ``integrate/exact.py``, named by the treatment class's
+``solver``) and makes the `Result` from its output (`result.build_result`). Options that belong
+to one treatment live on it (e.g. ``Exact(dt_out=...)``).
+"""
 
 from __future__ import annotations
 
 import math
-import time
-from types import MappingProxyType
+from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ModelError, SolverError, check_positive
-from .excitation import Harmonic, HarmonicSum, SampledTrack
-from .friction import Exact, Karnopp, Regularized
-from .integrate import _kernels as K
+from .errors import ModelError, SolverError, check_count, check_positive
+from .excitation import is_excitation
+from .integrate import exact as _exact
+from .integrate import rk as _rk
 from .integrate.tableau import TABLEAUS
 from .model.system import System
-from .result import Result, Stats
+from .result import Result, build_result
+from .treatments import TREATMENTS, is_treatment
 
-_STATUS = {K.STATUS_SUCCESS: "success", K.STATUS_MAX_STEPS: "max_steps",
-           K.STATUS_STEP_TOO_SMALL: "step_too_small"}
+#: solver family (a treatment class's ``solver``) -> driver
+DRIVERS = {"rk": _rk.solve, "exact": _exact.solve}
+
+
+@dataclass(frozen=True, slots=True)
+class Settings:
+    """`simulate`'s arguments, checked: what a driver reads."""
+
+    t0: float
+    t1: float
+    y0: np.ndarray
+    rtol: float
+    atol: float
+    integrator: str
+    first_step: float | None
+    max_step: float
+    max_steps: int
+    record: bool
 
 
 def simulate(
@@ -34,8 +57,6 @@ def simulate(
     first_step: float | None = None,
     max_step: float = math.inf,
     max_steps: int = 10_000_000,
-    dt_out: float = 1e-3,
-    max_events: int = 1_000_000,
     record: bool = True,
     raise_on_failure: bool = True,
 ) -> Result:
@@ -48,7 +69,7 @@ def simulate(
     excitation : Harmonic, HarmonicSum or SampledTrack
         The track profile under the first wheelset.
     treatment : Regularized, Karnopp or Exact
-        How friction is treated.
+        How friction is treated (its own options, e.g. ``Exact(dt_out=1e-4)``, live on it).
     t_span : float or (float, float)
         End time, or ``(t0, t1)``, in s.
     rtol, atol : float
@@ -60,14 +81,10 @@ def simulate(
         Initial displacements and velocities; default: at rest (zeros).
     first_step, max_step, max_steps
         Step-size controls as in scipy's ``solve_ivp`` (default: automatic initial step, no
-        maximum step, 10 million steps).
-    dt_out : float
-        Output grid of `Exact` (s).
-    max_events : int
-        Event limit of `Exact`.
+        maximum step, 10 million steps; for `Exact`, ``max_steps`` bounds its cells).
     record : bool
-        Keep every accepted step (default). With False only the first and last rows are kept
-        (for sweeps, where only counters and extrema matter -- extrema then need ``record``).
+        Keep every row (default). With False only the first and last rows are kept, for every
+        treatment (for sweeps, where only counters matter); time-history queries then refuse.
     raise_on_failure : bool
         Raise `SolverError` (carrying the partial result) if the run cannot finish (default);
         with False the result is returned with ``stats.status`` saying why.
@@ -85,122 +102,73 @@ def simulate(
     """
     if not isinstance(system, System):
         raise ModelError(f"`system` ({system!r}) must be a System, e.g. stickslip.seed_2dof().")
-    if not isinstance(excitation, Harmonic | HarmonicSum | SampledTrack):
+    if not is_excitation(excitation):
         raise ModelError(
             f"`excitation` ({excitation!r}) must be a Harmonic, HarmonicSum or SampledTrack."
         )
-    if not isinstance(treatment, Regularized | Karnopp | Exact):
-        raise ModelError(
-            f"`treatment` ({treatment!r}) must be Regularized(C), Karnopp(eta) or Exact()."
-        )
+    if not is_treatment(treatment):
+        names = ", ".join(f"{c.__name__} ({n!r})" for n, c in TREATMENTS.items())
+        raise ModelError(f"`treatment` ({treatment!r}) must be one of {names}.")
+    settings = _settings(system, t_span, rtol, atol, integrator, q0, v0, first_step, max_step,
+                         max_steps, record)
+    run = DRIVERS[type(treatment).solver](system, excitation, treatment, settings)
+    res = build_result(system, excitation, treatment, run)
+    if not res.stats.success and raise_on_failure:
+        raise SolverError(f"{res.stats.message} (stopped at t = {run.t_stop:.12g} s of "
+                          f"{settings.t1:g} s, {run.detail})", status=res.stats.status,
+                          result=res)
+    return res
+
+
+def _settings(system, t_span, rtol, atol, integrator, q0, v0, first_step, max_step, max_steps,
+              record) -> Settings:
     t0, t1 = _check_span(t_span)
     rtol = check_positive("rtol", rtol, "the relative tolerance")
     atol = check_positive("atol", atol, "the absolute tolerance")
-    if integrator not in TABLEAUS:
+    if not isinstance(integrator, str) or integrator not in TABLEAUS:
         raise ModelError(f"`integrator` ({integrator!r}) must be one of {sorted(TABLEAUS)}.")
     if first_step is not None:
         first_step = check_positive("first_step", first_step, "the initial step in s")
-    max_step = float(max_step)
+    if isinstance(max_step, bool | str):
+        raise ModelError(f"`max_step` ({max_step!r}) must be a number > 0 (inf: no limit).")
+    try:
+        max_step = float(max_step)
+    except (TypeError, ValueError):
+        raise ModelError(f"`max_step` ({max_step!r}) must be a number > 0 (inf: no limit).") \
+            from None
     if not max_step > 0:
         raise ModelError(f"`max_step` ({max_step!r}) must be > 0 (use inf for no limit).")
-    max_steps = _check_count("max_steps", max_steps)
-    max_events = _check_count("max_events", max_events)
-    dt_out = check_positive("dt_out", dt_out, "the output interval of the exact solver in s")
+    max_steps = check_count("max_steps", max_steps)
+    if not isinstance(record, bool | np.bool_):
+        raise ModelError(f"`record` ({record!r}) must be True or False.")
     n = system.n_dof
     y0 = np.zeros(2 * n)
     for name, val, sl in (("q0", q0, slice(0, n)), ("v0", v0, slice(n, 2 * n))):
         if val is not None:
-            arr = np.asarray(val, dtype=float).ravel()
-            if arr.size != n or not np.all(np.isfinite(arr)):
+            try:
+                arr = np.asarray(val, dtype=float).ravel()
+            except (TypeError, ValueError):
+                arr = None
+            if arr is None or arr.size != n or not np.all(np.isfinite(arr)):
                 raise ModelError(f"`{name}` ({val!r}) must hold {n} finite values, one per DOF "
                                  f"{system.dof_names}.")
             y0[sl] = arr
-
-    if isinstance(treatment, Exact):
-        from .integrate.exact import simulate_exact
-
-        return simulate_exact(
-            system, excitation, treatment, t0=t0, t1=t1, y0=y0, dt_out=dt_out,
-            rtol=rtol, atol=atol, max_events=max_events, max_steps=max_steps,
-            raise_on_failure=raise_on_failure,
-        )
-
-    tab = TABLEAUS[integrator]
-    ka = system.kernel_arrays()
-    exc = kernel_excitation(system, excitation)
-    tcode = treatment.code
-    tpar = np.array([treatment.kernel_param, getattr(treatment, "stick_level", 0.0)])
-    if tcode == K.REGULARIZED:
-        solver, evaluate, works = (K.rk_solve_regularized, K.evaluate_rows_regularized,
-                                   K.work_integrals_regularized)
-    else:
-        solver, evaluate, works = (K.rk_solve_karnopp, K.evaluate_rows_karnopp,
-                                   K.work_integrals_karnopp)
-    A, B, C, E = (np.array(x) for x in (tab.a, tab.b, tab.c, tab.e))
-    # tuples whose lengths are the sizes: the kernel is specialized (compiled, cached) per
-    # structure, with n, m, r and the number of stages as compile-time constants
-    dims = ((0,) * n, (0,) * system.n_friction, (0,) * system.n_inputs, (0,) * tab.n_stages)
-    args = (dims, ka, exc, tpar, A, B, C, E, tab.error_order)
-    _warm_up(solver, args, y0)
-    tic = time.perf_counter()
-    ts, ys, counts, status = solver(
-        *args, t0, t1, y0, rtol, atol, first_step or 0.0, max_step, max_steps, record)
-    wall = time.perf_counter() - tic
-    hs = np.full(ts.size, np.nan)  # h = t_new - t exactly, so the differences are the steps
-    if record:
-        hs[1:] = np.diff(ts)
-    u, du, acc, vrel, Ff = evaluate(ka, exc, tpar, ts, ys)
-    mode = _modes(treatment, vrel, Ff, system.f_kinetic)
-    stats = Stats(n_steps=int(counts[0]), n_rejected=int(counts[1]), nfev=int(counts[2]),
-                  n_events=0, wall_time_s=wall, status=_STATUS[int(status)],
-                  integrator=integrator)
-    res = Result(
-        system=system, excitation=excitation, treatment=treatment,
-        t=ts, q=ys[:, :n], v=ys[:, n:], a=acc, u=u, du=du, vrel=vrel, Ff=Ff, mode=mode,
-        h=hs, stats=stats, work=lambda: works(ka, exc, tpar, A, B, C, ts, ys, hs),
-        settings=MappingProxyType({"rtol": rtol, "atol": atol, "record": record}),
-    )
-    if not stats.success and raise_on_failure:
-        raise SolverError(f"{stats.message} (stopped at t = {ts[-1]:.9g} s of {t1:g} s, "
-                          f"{stats.n_steps} steps)", status=stats.status, result=res)
-    return res
-
-
-_WARM: set = set()
-
-
-def _warm_up(solver, args, y0) -> None:
-    """Load (or compile) ``solver`` for this structure once per process with a one-step run,
-    so that ``wall_time_s`` measures the solve, never numba's compilation or cache loading."""
-    key = (solver, tuple(len(d) for d in args[0]))
-    if key not in _WARM:
-        solver(*args, 0.0, 1e-9, y0, 1e-3, 1e-6, 0.0, math.inf, 1, False)
-        _WARM.add(key)
-
-
-def kernel_excitation(system: System, excitation) -> tuple:
-    """``(kind, data, delays)`` as the kernels read them (writable, C-contiguous copies)."""
-    kind, data = excitation.kernel_arrays()
-    return (kind, np.array(data, dtype=float, order="C"),
-            np.array(system.input_delays, dtype=float))
-
-
-def _modes(treatment, vrel, Ff, f_kinetic) -> np.ndarray:
-    """0 stick, ±1 slip. Karnopp: inside the band; tanh: ``|Ff| < stick_level FslipMax``."""
-    sgn = np.where(vrel > 0, 1, -1).astype(np.int8)
-    if isinstance(treatment, Karnopp):
-        stuck = np.abs(vrel) < treatment.eta
-    else:
-        stuck = np.abs(Ff) < treatment.stick_level * f_kinetic
-    return np.where(stuck, 0, sgn).astype(np.int8)
+    return Settings(t0=t0, t1=t1, y0=y0, rtol=rtol, atol=atol, integrator=integrator,
+                    first_step=first_step, max_step=max_step, max_steps=max_steps,
+                    record=bool(record))
 
 
 def _check_span(t_span) -> tuple[float, float]:
     try:
+        if isinstance(t_span, str | bytes | bool):
+            raise TypeError
         if np.ndim(t_span) == 0:
             t0, t1 = 0.0, float(t_span)
         else:
-            t0, t1 = (float(x) for x in t_span)
+            a, b = t_span
+            if any(isinstance(x, str | bytes | bool) for x in (a, b)):
+                raise TypeError
+            t0, t1 = float(a), float(b)
     except (TypeError, ValueError):
         raise ModelError(f"`t_span` ({t_span!r}) must be an end time or (t0, t1) in s.") from None
     if not (math.isfinite(t0) and math.isfinite(t1)) or t1 <= t0:
@@ -208,9 +176,3 @@ def _check_span(t_span) -> tuple[float, float]:
             f"`t_span` ({t_span!r}) must have finite t0 < t1 (end time > start, in s)."
         )
     return t0, t1
-
-
-def _check_count(name: str, value) -> int:
-    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
-        raise ModelError(f"`{name}` ({value!r}) must be a positive integer.")
-    return int(value)

@@ -43,21 +43,20 @@ import math
 import numpy as np
 from numba import njit
 
-from ._kernels import box_solve, initial_step, initial_step_h0, input_eval, step_factor
+from ..codes import CHATTERING, MAX_EVENTS, MAX_STEPS, STEP_TOO_SMALL, SUCCESS
+from ..codes import EVENT_SLIP as KIND_SLIP
+from ..codes import EVENT_STICK as KIND_STICK
+from ._box import box_solve
+from ._inputs import input_eval
+from ._rk import initial_step, initial_step_h0, step_factor
+from .contracts import ExactRows, ExactRun
 
-STATUS_SUCCESS = 0
-STATUS_MAX_STEPS = 1
-STATUS_STEP_TOO_SMALL = 2
-STATUS_MAX_EVENTS = 3
-STATUS_CHATTERING = 4
 
 FIRED_NONE = 0
 FIRED_ZERO = 1  # a slipping element reached zero relative velocity
 FIRED_UP = 2  # a stick force reached +fs
 FIRED_DOWN = 3  # a stick force reached -fs
 
-KIND_STICK = 0
-KIND_SLIP = 1
 
 JMAX = 32  # most output intervals one cell may span (cached propagators per mode)
 KMAX = 48  # maximum number of Taylor terms (40 suffice whenever rho * h <= 0.5, see below)
@@ -810,7 +809,7 @@ def solve_expm(X, Wm, G, fs, fk, lay, Abase, t0, t1, y0, dt_out, tol_e,
     ev_j = np.empty(ecap, np.int64)
     ev_k = np.empty(ecap, np.int64)
     counts = np.zeros(9, np.int64)
-    status = STATUS_SUCCESS
+    status = SUCCESS
 
     # ---- start: initial mode selection over the elements at rest
     t = t0
@@ -858,7 +857,7 @@ def solve_expm(X, Wm, G, fs, fk, lay, Abase, t0, t1, y0, dt_out, tol_e,
     n_cells = 0
     while True:
         if n_cells >= max_steps:
-            status = STATUS_MAX_STEPS
+            status = MAX_STEPS
             break
         n_cells += 1
         T0 = _gridtime(kg, nint, t0, t1, dt_out)
@@ -1040,12 +1039,12 @@ def solve_expm(X, Wm, G, fs, fk, lay, Abase, t0, t1, y0, dt_out, tol_e,
             chatter = 0
         t_last_event = t
         if chatter >= max_chatter:
-            status = STATUS_CHATTERING
+            status = CHATTERING
             break
         nsw, n_events, ecap, ev_t, ev_j, ev_k = _commit_switches(
             t, mode, mode_new, m, max_events, n_events, ecap, ev_t, ev_j, ev_k, counts)
         if nsw < 0:
-            status = STATUS_MAX_EVENTS
+            status = MAX_EVENTS
             break
         if nsw > 0:
             slot, found = find_slot(mode_code(mode, m), keys, nextslot)
@@ -1100,10 +1099,8 @@ def solve_expm(X, Wm, G, fs, fk, lay, Abase, t0, t1, y0, dt_out, tol_e,
             for j in range(mm):
                 ms[r_, j] = ms[src, j]
         row = end
-    counts[0] = n_cells
-    counts[1] = n_events
-    return (ts[:nrow], ys[:nrow], ms[:nrow, :m], isev[:nrow], ev_t[:n_events],
-            ev_j[:n_events], ev_k[:n_events], counts, status, t)
+    return ExactRun(ts[:nrow], ys[:nrow], ms[:nrow, :m], isev[:nrow], ev_t[:n_events],
+                    ev_j[:n_events], ev_k[:n_events], n_cells, 0, 0, status, t)
 
 
 @njit(cache=True)
@@ -1394,7 +1391,7 @@ def evaluate_rows_exact(xkind, X, Wm, G, fs, fk, cd, lay, Abase, ekind, edata, e
                 for k in range(K):
                     s += Wk[k, i]
                 xp[i] = s
-    return u, du, acc, vrel, Ff, works
+    return ExactRows(u, du, acc, vrel, Ff, works)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -1598,7 +1595,7 @@ def solve_numerical(X, Wm, G, fs, fk, cd, lay, ekind, edata, edelays, RA, RB, RC
     ev_j = np.empty(ecap, np.int64)
     ev_k = np.empty(ecap, np.int64)
     counts = np.zeros(9, np.int64)
-    status = STATUS_SUCCESS
+    status = SUCCESS
     exponent = -1.0 / 8.0  # error estimator of order 7
 
     t = t0
@@ -1673,7 +1670,7 @@ def solve_numerical(X, Wm, G, fs, fk, cd, lay, ekind, edata, edelays, RA, RB, RC
         event = False
         while t < t1:
             if n_steps >= max_steps:
-                status = STATUS_MAX_STEPS
+                status = MAX_STEPS
                 break
             min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
             if h_abs > max_step:
@@ -1683,7 +1680,7 @@ def solve_numerical(X, Wm, G, fs, fk, cd, lay, ekind, edata, edelays, RA, RB, RC
             rejected = False
             while True:
                 if h_abs < min_step:
-                    status = STATUS_STEP_TOO_SMALL
+                    status = STEP_TOO_SMALL
                     break
                 t_new = min(t + h_abs, t1)
                 h = t_new - t
@@ -1725,7 +1722,7 @@ def solve_numerical(X, Wm, G, fs, fk, cd, lay, ekind, edata, edelays, RA, RB, RC
                     break
                 rejected = True
                 n_rej += 1
-            if status != STATUS_SUCCESS:
+            if status != SUCCESS:
                 break
             n_steps += 1
             # dense output (scipy DOP853._dense_output_impl)
@@ -1887,7 +1884,7 @@ def solve_numerical(X, Wm, G, fs, fk, cd, lay, ekind, edata, edelays, RA, RB, RC
             for i in range(ny):
                 y[i] = wtmp[i]
             break
-        if status != STATUS_SUCCESS or not event:
+        if status != SUCCESS or not event:
             break
         # mode selection at t (y: the state there)
         # which functions fire together: as in `solve_expm` (an armed one within its tolerance,
@@ -1929,12 +1926,12 @@ def solve_numerical(X, Wm, G, fs, fk, cd, lay, ekind, edata, edelays, RA, RB, RC
             chatter = 0
         t_last_event = t
         if chatter >= max_chatter:
-            status = STATUS_CHATTERING
+            status = CHATTERING
             break
         nsw, n_events, ecap, ev_t, ev_j, ev_k = _commit_switches(
             t, mode, mode_new, m, max_events, n_events, ecap, ev_t, ev_j, ev_k, counts)
         if nsw < 0:
-            status = STATUS_MAX_EVENTS
+            status = MAX_EVENTS
             break
         if nsw > 0:
             slot, found = find_slot(mode_code(mode, m), keys, nextslot)
@@ -1963,12 +1960,8 @@ def solve_numerical(X, Wm, G, fs, fk, cd, lay, ekind, edata, edelays, RA, RB, RC
             armed[e] = fa[e] > etol[e]
         if t >= t1:
             break
-    counts[0] = n_steps
-    counts[1] = n_events
-    counts[7] = n_rej
-    counts[8] = nfev
-    return (ts[:nrow], ys[:nrow], ms[:nrow, :m], isev[:nrow], ev_t[:n_events],
-            ev_j[:n_events], ev_k[:n_events], counts, status, t)
+    return ExactRun(ts[:nrow], ys[:nrow], ms[:nrow, :m], isev[:nrow], ev_t[:n_events],
+                    ev_j[:n_events], ev_k[:n_events], n_steps, n_rej, nfev, status, t)
 
 
 @njit(cache=True)

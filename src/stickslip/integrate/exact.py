@@ -1,7 +1,7 @@
-"""The `Exact` treatment: set-valued Coulomb friction, event to event (DESIGN.md §2.3, issue 3).
+"""Driver of the `Exact` treatment: set-valued Coulomb friction, event to event.
 
-Python side only: checks, the extended-state arrays the kernels read, timing and the `Result`.
-The event loops are compiled (``_exact_kernels.py``).
+Python side only: the extended-state arrays the kernels read, timing, and the `RunOutput`.
+The event loops are compiled (``_exact_kernels.py``); the method is in ``docs/exact.md``.
 
 Between events every element is stuck (``vrel == 0`` exactly, stick force from the box problem)
 or slipping (``+-f_kinetic``); the dynamics are linear and time-invariant, so for harmonic inputs
@@ -14,52 +14,26 @@ from __future__ import annotations
 
 import math
 import time
-from types import MappingProxyType
 
 import numpy as np
 
-from ..errors import ModelError, SolverError, check_positive
-from ..excitation import Harmonic, HarmonicSum
-from ..result import EVENT_DTYPE, Result, Stats
+from ..errors import ModelError
+from ..excitation import Harmonic, HarmonicSum, kernel_input
+from ..result import RunOutput
 from . import _exact_kernels as EK
-
-_STATUS = {EK.STATUS_SUCCESS: "success", EK.STATUS_MAX_STEPS: "max_steps",
-           EK.STATUS_STEP_TOO_SMALL: "step_too_small", EK.STATUS_MAX_EVENTS: "max_events",
-           EK.STATUS_CHATTERING: "chattering"}
-_KIND = np.array(["stick", "slip"])
+from ._warm import once
 
 #: zero tolerances of the event functions, relative to a velocity / force scale (see `_tolerances`)
 ZERO_TOL = 1e-12
 
 
-def simulate_exact(system, excitation, treatment, *, t0, t1, y0, dt_out, rtol, atol, max_events,
-                   max_steps, raise_on_failure, max_chatter: int = 16,
-                   chatter_window: float = 1e-10) -> Result:
-    """Event-driven simulation with set-valued Coulomb friction (called by `simulate`).
+def solve(system, excitation, treatment, s) -> RunOutput:
+    """Event-driven simulation (``s``: `simulate`'s checked settings; ``rtol``/``atol`` are
+    used by numerical propagation only).
 
-    Parameters
-    ----------
-    system, excitation, treatment, t0, t1, y0, dt_out, rtol, atol, max_events, max_steps,
-    raise_on_failure
-        As passed by `stickslip.simulate` (already checked there). ``rtol``/``atol`` are used by
-        numerical propagation only.
-    max_chatter : int
-        Zeno guard: this many consecutive mode selections, each within ``chatter_window`` of
-        the previous (times ``max(1, |t|)``), stop the run with status ``"chattering"``.
-    chatter_window : float
-        See ``max_chatter`` (s).
-
-    Returns
-    -------
-    Result
-        Rows on the grid ``t0, t0 + dt_out, ..., t1`` plus two rows (before/after) at every
-        event; ``h`` is NaN throughout (the rows are not steps), ``is_event`` marks event rows.
+    Rows on the grid ``t0, t0 + dt_out, ..., t1`` plus two rows (before/after) at every event;
+    ``h`` is NaN throughout (the rows are not steps), ``is_event`` marks event rows.
     """
-    if isinstance(max_chatter, bool) or not isinstance(max_chatter, int | np.integer) \
-            or max_chatter < 1:
-        raise ModelError(f"`max_chatter` ({max_chatter!r}) must be a positive integer.")
-    chatter_window = check_positive("chatter_window", chatter_window,
-                                    "the Zeno detection window in s", allow_zero=True)
     harmonic = isinstance(excitation, Harmonic | HarmonicSum)
     prop = treatment.propagation
     if prop == "auto":
@@ -73,27 +47,24 @@ def simulate_exact(system, excitation, treatment, *, t0, t1, y0, dt_out, rtol, a
     if system.n_friction > 39:
         raise ModelError(f"`system` has {system.n_friction} friction elements; the exact "
                          "treatment supports at most 39 (mode codes are base-3 int64).")
-    y0 = np.array(y0, dtype=float)
+    y0 = np.array(s.y0, dtype=float)
     if prop == "expm":
-        return _run_expm(system, excitation, treatment, t0, t1, y0, dt_out, max_events,
-                         max_steps, raise_on_failure, max_chatter, chatter_window)
-    return _run_numerical(system, excitation, treatment, t0, t1, y0, dt_out, rtol, atol,
-                          max_events, max_steps, raise_on_failure, max_chatter, chatter_window)
+        return _run_expm(system, excitation, treatment, s, y0)
+    return _run_numerical(system, excitation, treatment, s, y0)
 
 
 # -------------------------------------------------------------------------------------------
 # arrays
 # -------------------------------------------------------------------------------------------
-def expm_layout(system, excitation, ka=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def expm_layout(system, excitation) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(X, Abase, lay)`` for the expm layout ``x = [q, v, sin w_h t, cos w_h t ..., 1]``.
 
     Input channel i sees ``x(t - tau_i)``, i.e. each harmonic with phase
     ``phi_hi = phi_h - w_h tau_i``; ``A sin(w t + phi) = A cos(phi) sin(w t) + A sin(phi) cos(w t)``,
     so all channels share one ``[sin, cos]`` pair per harmonic (2H + 1 extra components).
-    ``ka``: ``system.kernel_arrays()`` if already at hand.
     """
-    ka = system.kernel_arrays() if ka is None else ka
-    L = ka[0]
+    km = system.kernel_model()
+    L = km.L
     n, r = system.n_dof, system.n_inputs
     terms = excitation.terms
     H = len(terms)
@@ -118,21 +89,22 @@ def expm_layout(system, excitation, ka=None) -> tuple[np.ndarray, np.ndarray, np
             Z[2 * n + 2 * r + i, iS] += -A * w * w * c
             Z[2 * n + 2 * r + i, iC] += -A * w * w * s
     X = np.ascontiguousarray(L @ Z)
-    return X, Abase, _lay(ka, nx)
+    return X, Abase, _lay(km, nx)
 
 
-def inputs_layout(system, ka=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def inputs_layout(system) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(X, Abase, lay)`` for the inputs layout ``x = [q, v, u, u', u'', 1]``."""
-    ka = system.kernel_arrays() if ka is None else ka
-    L = ka[0]
+    km = system.kernel_model()
+    L = km.L
     nz = L.shape[1]
     X = np.zeros((L.shape[0], nz + 1))
     X[:, :nz] = L
-    return X, np.zeros((nz + 1, nz + 1)), _lay(ka, nx=nz + 1)
+    return X, np.zeros((nz + 1, nz + 1)), _lay(km, nx=nz + 1)
 
 
-def _lay(ka, nx) -> np.ndarray:
-    return np.array(list(ka[6]) + [nx], dtype=np.int64)
+def _lay(km, nx) -> np.ndarray:
+    """Sizes ``[n, m, r, p, md, nx]`` as the event loops read them."""
+    return np.array([km.n, km.m, km.r, km.p, km.md, nx], dtype=np.int64)
 
 
 def _tolerances(system, excitation, t0, t1, y0) -> np.ndarray:
@@ -169,46 +141,33 @@ def _omega_c(system, excitation, t0, t1) -> float:
     return w_c
 
 
-def _base_arrays(ka):
-    L, Wm, G, fs, fk, cd, lay = ka
-    return Wm, G, fs, fk, cd
-
-
 # -------------------------------------------------------------------------------------------
 # expm propagation
 # -------------------------------------------------------------------------------------------
-_WARM: set = set()
-
-
-def _run_expm(system, excitation, treatment, t0, t1, y0, dt_out, max_events, max_steps,
-              raise_on_failure, max_chatter, chatter_window):
-    ka = system.kernel_arrays()
-    X, Abase, lay = expm_layout(system, excitation, ka)
-    Wm, G, fs, fk, cd = _base_arrays(ka)
-    tol = _tolerances(system, excitation, t0, t1, y0)
-    args = (X, Wm, G, fs, fk, lay, Abase)
-    if "expm" not in _WARM:  # load (or compile) once per process, so wall_time is the solve
-        EK.solve_expm(*args, t0, t1, y0, dt_out, tol, max_events, 1, max_chatter,
-                      chatter_window)
-        _WARM.add("expm")
+def _run_expm(system, excitation, treatment, s, y0) -> RunOutput:
+    km = system.kernel_model()
+    X, Abase, lay = expm_layout(system, excitation)
+    tol = _tolerances(system, excitation, s.t0, s.t1, y0)
+    args = (X, km.Wm, km.G, km.fs, km.fk, lay, Abase)
+    tr = treatment
+    once("exact.expm", lambda: EK.solve_expm(*args, s.t0, s.t1, y0, tr.dt_out, tol,
+                                            tr.max_events, 1, tr.max_chatter,
+                                            tr.chatter_window))
     tic = time.perf_counter()
-    ts, ys, ms, isev, ev_t, ev_j, ev_k, counts, status, t_stop = EK.solve_expm(
-        *args, t0, t1, y0, dt_out, tol, max_events, max_steps, max_chatter, chatter_window)
+    run = EK.solve_expm(*args, s.t0, s.t1, y0, tr.dt_out, tol, tr.max_events, s.max_steps,
+                        tr.max_chatter, tr.chatter_window)
     wall = time.perf_counter() - tic
-    from ..simulate import kernel_excitation
+    exc = kernel_input(excitation, system.input_delays)
 
-    ekind, edata, edelays = kernel_excitation(system, excitation)
-    u, du, acc, vrel, Ff, _ = EK.evaluate_rows_exact(
-        0, X, Wm, G, fs, fk, cd, lay, Abase, ekind, edata, edelays, ts, ys, ms, False)
+    def rows(work):
+        return EK.evaluate_rows_exact(0, X, km.Wm, km.G, km.fs, km.fk, km.cd, lay, Abase,
+                                      exc.kind, exc.data, exc.delays, run.ts, run.ys,
+                                      run.modes, work)
 
-    def works():  # on first access of Result.work (exact integrals over every row interval)
-        return EK.evaluate_rows_exact(0, X, Wm, G, fs, fk, cd, lay, Abase, ekind, edata,
-                                      edelays, ts, ys, ms, True)[5]
-
-    return _result(system, excitation, treatment, "expm", ts, ys, ms, isev, ev_t, ev_j, ev_k,
-                   counts, status, t_stop, wall, u, du, acc, vrel, Ff, works, 0, 0,
-                   {"propagation": "expm", "dt_out": dt_out}, raise_on_failure, t1,
-                   max_chatter, chatter_window)
+    r = rows(False)
+    # works on first access of Result.work (exact integrals over every row interval)
+    return _output(system, tr, s, run, r, lambda: rows(True).work, "expm", wall,
+                   {"propagation": "expm", "dt_out": tr.dt_out})
 
 
 def _dop853_tableau():
@@ -220,76 +179,65 @@ def _dop853_tableau():
     return (c(dc.A), c(dc.B), c(dc.C[:dc.N_STAGES_EXTENDED]), c(dc.E3), c(dc.E5), c(dc.D))
 
 
-def _run_numerical(system, excitation, treatment, t0, t1, y0, dt_out, rtol, atol, max_events,
-                   max_steps, raise_on_failure, max_chatter, chatter_window):
-    from ..simulate import kernel_excitation
-
-    ka = system.kernel_arrays()
-    X, Abase, lay = inputs_layout(system, ka)
-    Wm, G, fs, fk, cd = _base_arrays(ka)
-    tol = _tolerances(system, excitation, t0, t1, y0)
-    ekind, edata, edelays = kernel_excitation(system, excitation)
+def _run_numerical(system, excitation, treatment, s, y0) -> RunOutput:
+    km = system.kernel_model()
+    X, Abase, lay = inputs_layout(system)
+    tol = _tolerances(system, excitation, s.t0, s.t1, y0)
+    exc = kernel_input(excitation, system.input_delays)
     tab = _dop853_tableau()
     # the dense output is sampled at 8 points per step for sign changes: keep a step below
     # 1/2 rad of the fastest undamped mode (or track harmonic), like the expm grid
-    max_step = min(EK.H_RHO / _omega_c(system, excitation, t0, t1), t1 - t0)
-    args = (X, Wm, G, fs, fk, cd, lay, ekind, edata, edelays) + tab
-    if "numerical" not in _WARM:
-        EK.solve_numerical(*args, t0, t1, y0, dt_out, rtol, atol, max_step, tol, max_events, 1,
-                           max_chatter, chatter_window)
-        _WARM.add("numerical")
+    max_step = min(EK.H_RHO / _omega_c(system, excitation, s.t0, s.t1), s.t1 - s.t0)
+    args = (X, km.Wm, km.G, km.fs, km.fk, km.cd, lay, exc.kind, exc.data, exc.delays) + tab
+    tr = treatment
+    once("exact.numerical", lambda: EK.solve_numerical(
+        *args, s.t0, s.t1, y0, tr.dt_out, s.rtol, s.atol, max_step, tol, tr.max_events, 1,
+        tr.max_chatter, tr.chatter_window))
     tic = time.perf_counter()
-    ts, ys, ms, isev, ev_t, ev_j, ev_k, counts, status, t_stop = EK.solve_numerical(
-        *args, t0, t1, y0, dt_out, rtol, atol, max_step, tol, max_events, max_steps,
-        max_chatter, chatter_window)
+    run = EK.solve_numerical(*args, s.t0, s.t1, y0, tr.dt_out, s.rtol, s.atol, max_step, tol,
+                             tr.max_events, s.max_steps, tr.max_chatter, tr.chatter_window)
     wall = time.perf_counter() - tic
     n = system.n_dof
-    u, du, acc, vrel, Ff, _ = EK.evaluate_rows_exact(
-        1, X, Wm, G, fs, fk, cd, lay, Abase, ekind, edata, edelays, ts, ys, ms, False)
-    works = np.ascontiguousarray(ys[:, 2 * n:2 * n + 3])
-    return _result(system, excitation, treatment, "dop853", ts, ys[:, :2 * n], ms, isev, ev_t,
-                   ev_j, ev_k, counts, status, t_stop, wall, u, du, acc, vrel, Ff, works,
-                   int(counts[8]), int(counts[7]), {"propagation": "numerical", "dt_out": dt_out,
-                                    "rtol": rtol, "atol": atol},
-                   raise_on_failure, t1, max_chatter, chatter_window)
+    r = EK.evaluate_rows_exact(1, X, km.Wm, km.G, km.fs, km.fk, km.cd, lay, Abase, exc.kind,
+                               exc.data, exc.delays, run.ts, run.ys, run.modes, False)
+    works = np.ascontiguousarray(run.ys[:, 2 * n:2 * n + 3])
+    return _output(system, tr, s, run, r, works, "dop853", wall,
+                   {"propagation": "numerical", "dt_out": tr.dt_out, "rtol": s.rtol,
+                    "atol": s.atol})
 
 
-def _result(system, excitation, treatment, integrator, ts, ys, ms, isev, ev_t, ev_j, ev_k,
-            counts, status, t_stop, wall, u, du, acc, vrel, Ff, works, nfev, n_rejected,
-            settings, raise_on_failure, t1, max_chatter, chatter_window) -> Result:
+def _output(system, treatment, s, run, rows, works, integrator, wall, settings) -> RunOutput:
+    """The `RunOutput` of an exact run; with ``record=False`` only its first and last rows
+    (the events are kept: they are the run's counters)."""
     n = system.n_dof
-    events = np.zeros(ev_t.size, dtype=EVENT_DTYPE)
-    events["t"] = ev_t
-    events["element"] = ev_j
-    events["kind"] = _KIND[ev_k] if ev_k.size else np.zeros(0, dtype="U5")
-    st = _STATUS[int(status)]
-    stats = Stats(n_steps=int(counts[0]), n_rejected=int(n_rejected), nfev=int(nfev),
-                  n_events=int(counts[1]), wall_time_s=wall, status=st, integrator=integrator,
-                  events_by_kind=MappingProxyType({"stick": int(counts[2]),
-                                                   "slip": int(counts[3])}))
-    res = Result(
-        system=system, excitation=excitation, treatment=treatment,
-        t=ts, q=ys[:, :n].copy(), v=ys[:, n:].copy(), a=acc, u=u, du=du, vrel=vrel, Ff=Ff,
-        mode=np.ascontiguousarray(ms, dtype=np.int8), h=np.full(ts.size, np.nan), work=works,
-        stats=stats, is_event=isev.copy(), events=events,
-        settings=MappingProxyType(dict(settings)),
+    keep = slice(None) if s.record else np.array([0, run.ts.size - 1])
+    settings = dict(settings, record=s.record)
+    detail = f"{run.ev_t.size} events, {run.n_steps} steps"
+    if run.status == EK.CHATTERING:
+        detail = (f"{treatment.max_chatter} mode selections followed each other within "
+                  f"{treatment.chatter_window:g} s at t = {float(run.t_stop):.12g} s; last "
+                  f"elements switching: {_last_switching(system, run)}. The model may be "
+                  "degenerate (e.g. a zero Delassus entry) or `chatter_window`/`max_chatter` "
+                  "too strict. " + detail)
+    t = run.ts[keep]
+    if not callable(works):
+        works = works[keep]
+    return RunOutput(
+        t=t, y=np.ascontiguousarray(run.ys[keep, :2 * n]), a=rows.acc[keep], u=rows.u[keep],
+        du=rows.du[keep], vrel=rows.vrel[keep], Ff=rows.Ff[keep], mode=run.modes[keep],
+        h=np.full(t.size, np.nan), work=works, n_steps=run.n_steps,
+        n_rejected=run.n_rejected, nfev=run.nfev, wall_time_s=wall, status=run.status,
+        integrator=integrator, settings=settings, t_stop=float(run.t_stop),
+        is_event=run.is_event[keep] if s.record else np.zeros(2, bool), event_t=run.ev_t,
+        event_element=run.ev_j, event_kind=run.ev_k, detail=detail,
     )
-    if st != "success" and raise_on_failure:
-        where = f"(stopped at t = {float(t_stop):.12g} s of {t1:g} s, {stats.n_events} events, " \
-                f"{stats.n_steps} steps)"
-        msg = stats.message
-        if st == "chattering":
-            msg = (f"{msg} {max_chatter} mode selections followed each other within "
-                   f"{chatter_window:g} s at t = {float(t_stop):.12g} s; last elements "
-                   f"switching: {_last_switching(system, events)}. The model may be degenerate "
-                   "(e.g. a zero Delassus entry) or `chatter_window`/`max_chatter` too strict.")
-        raise SolverError(f"{msg} {where}", status=st, result=res)
-    return res
 
 
-def _last_switching(system, events) -> str:
-    if not events.size:
+def _last_switching(system, run) -> str:
+    if not run.ev_t.size:
         return "none"
+    from ..codes import EVENT_KINDS
+
     names = system.friction_names
-    tail = events[-6:]
-    return ", ".join(f"{names[int(e['element'])]}->{e['kind']}" for e in tail)
+    return ", ".join(f"{names[int(j)]}->{EVENT_KINDS[int(k)]}"
+                     for j, k in zip(run.ev_j[-6:], run.ev_k[-6:]))

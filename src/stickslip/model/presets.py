@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from typing import Annotated
+
+from .._quantity import Quantity
 from .components import Body, BodyPoint, Damper, FrictionElement, Spring, TrackPoint
 from .system import System
 
@@ -18,16 +21,18 @@ SEED_TABLE1 = {
 
 def seed_2dof(
     *,
-    m1: float = SEED_TABLE1["m1"],
-    m2: float = SEED_TABLE1["m2"],
-    k1: float = SEED_TABLE1["k1"],
-    k2: float = SEED_TABLE1["k2"],
-    fs_max1: float = SEED_TABLE1["fs_max1"],
-    fs_max2: float = SEED_TABLE1["fs_max2"],
-    f_slip1: float | None = None,
-    f_slip2: float | None = None,
-    c1: float = 0.0,
-    c2: float = 0.0,
+    m1: Annotated[float, Quantity("kg", "bogie mass")] = SEED_TABLE1["m1"],
+    m2: Annotated[float, Quantity("kg", "half carbody mass")] = SEED_TABLE1["m2"],
+    k1: Annotated[float, Quantity("N/m", "primary stiffness")] = SEED_TABLE1["k1"],
+    k2: Annotated[float, Quantity("N/m", "secondary stiffness")] = SEED_TABLE1["k2"],
+    fs_max1: Annotated[float, Quantity("N", "primary static friction limit")]
+    = SEED_TABLE1["fs_max1"],
+    fs_max2: Annotated[float, Quantity("N", "secondary static friction limit")]
+    = SEED_TABLE1["fs_max2"],
+    f_slip1: Annotated[float | None, Quantity("N", "primary kinetic friction force")] = None,
+    f_slip2: Annotated[float | None, Quantity("N", "secondary kinetic friction force")] = None,
+    c1: Annotated[float, Quantity("N s/m", "primary viscous damping")] = 0.0,
+    c2: Annotated[float, Quantity("N s/m", "secondary viscous damping")] = 0.0,
 ) -> System:
     """The seed's bogie + half carbody on a track (its Figure 1, Eq. 3-4, Table 1).
 
@@ -63,10 +68,10 @@ def seed_2dof(
 
 def base_excited_1dof(
     *,
-    m: float = SEED_TABLE1["m1"],
-    k: float = SEED_TABLE1["k1"],
-    fs_max: float = SEED_TABLE1["fs_max1"],
-    f_slip: float | None = None,
+    m: Annotated[float, Quantity("kg", "mass")] = SEED_TABLE1["m1"],
+    k: Annotated[float, Quantity("N/m", "stiffness")] = SEED_TABLE1["k1"],
+    fs_max: Annotated[float, Quantity("N", "static friction limit")] = SEED_TABLE1["fs_max1"],
+    f_slip: Annotated[float | None, Quantity("N", "kinetic friction force")] = None,
 ) -> System:
     """One mass on a spring and a friction element to the track: the seed's primary stage alone.
 

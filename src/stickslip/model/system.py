@@ -11,6 +11,8 @@ is therefore a loop of rank-one updates (``K += k w w^T``, ``Bk += k w beta^T``,
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
 
 import numpy as np
 
@@ -44,6 +46,10 @@ class System:
     Attributes
     ----------
     dof_names, velocity_names, input_names : tuple of str
+    dof_descriptions : tuple of str
+        What each DOF is (``"bogie vertical displacement (m)"``).
+    element_descriptions : mapping of element name to str
+        What each element joins (``"FrictionElement between bogie and track"``).
     friction_names, spring_names, damper_names : tuple of str
     M, Minv, D, K : ndarray (n, n)
     Bk, Bc : ndarray (n, r)
@@ -68,6 +74,8 @@ class System:
     dof_names: tuple[str, ...] = field(init=False, repr=False)
     velocity_names: tuple[str, ...] = field(init=False, repr=False)
     input_names: tuple[str, ...] = field(init=False, repr=False)
+    dof_descriptions: tuple[str, ...] = field(init=False, repr=False)
+    element_descriptions: Any = field(init=False, repr=False)
     M: np.ndarray = field(init=False, repr=False)
     Minv: np.ndarray = field(init=False, repr=False)
     D: np.ndarray = field(init=False, repr=False)
@@ -80,6 +88,7 @@ class System:
     fs_max: np.ndarray = field(init=False, repr=False)
     f_kinetic: np.ndarray = field(init=False, repr=False)
     G: np.ndarray = field(init=False, repr=False)
+    _kernel: Any = field(init=False, repr=False, compare=False, default=None)
 
     def __post_init__(self) -> None:
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731  (frozen dataclass)
@@ -102,16 +111,18 @@ class System:
 
         # DOFs: each body's vertical displacement, then its pitch angle if it has pitch inertia.
         index: dict[str, tuple[int, int | None]] = {}
-        dof, vel, mass = [], [], []
+        dof, vel, mass, ddesc = [], [], [], []
         for i, b in enumerate(bodies):
             iy = len(dof)
             dof.append(b.coordinate or f"y{i + 1}")
+            ddesc.append(f"{b.name} vertical displacement (m)")
             vel.append("v" + dof[-1][1:] if dof[-1].startswith("y") else f"{dof[-1]}dot")
             mass.append(b.mass)
             ip = None
             if b.pitch_inertia is not None:
                 ip = len(dof)
                 dof.append(f"theta{i + 1}")
+                ddesc.append(f"{b.name} pitch angle (rad)")
                 vel.append(f"omega{i + 1}")
                 mass.append(b.pitch_inertia)
             index[b.name] = (iy, ip)
@@ -181,6 +192,16 @@ class System:
         fk = np.array([e.f_kinetic for e in elements if isinstance(e, FrictionElement)], float)
 
         set_("dof_names", tuple(dof))
+        set_("dof_descriptions", tuple(ddesc))
+
+        def where(pt) -> str:
+            if isinstance(pt, TrackPoint):
+                return "track" if r == 1 else f"track input {pt.input + 1}"
+            return pt.body if pt.x == 0.0 else f"{pt.body} at x = {pt.x:g} m"
+
+        set_("element_descriptions", MappingProxyType({
+            e.name: f"{type(e).__name__} between {where(e.p)} and {where(e.q)}"
+            for e in elements}))
         set_("velocity_names", tuple(vel))
         set_("input_names", ("x",) if r == 1 else tuple(f"x{i + 1}" for i in range(r)))
         for k, v in dict(M=M, Minv=Minv, D=D, K=K, Bk=Bk, Bc=Bc, friction=friction,
@@ -218,23 +239,17 @@ class System:
     def damper_names(self) -> tuple[str, ...]:
         return self.dampers.names
 
-    def kernel_arrays(self) -> tuple:
-        """The arrays the compiled Runge-Kutta kernels read (``integrate/_kernels.py``).
+    def kernel_model(self):
+        """The structure as the compiled kernels read it: a `KernelModel` (see
+        ``stickslip.integrate.contracts`` for the row layout of ``L``). Built on first use and
+        kept (the System is immutable)."""
+        if self._kernel is None:
+            object.__setattr__(self, "_kernel", self._build_kernel_model())
+        return self._kernel
 
-        Returns ``(L, Wm, G, fs, fk, cd, lay)``. Every quantity the right-hand side needs is
-        linear in ``z = [q, v, u, u', u'']`` (length ``2n + 3r``), so it is one row of ``L``::
+    def _build_kernel_model(self):
+        from ..integrate.contracts import KernelModel
 
-            rows 0 .. n-1        acc0 = M^-1 (-K q - D v - Bk u - Bc u')   (friction-free)
-            n .. n+m-1           vrel of each friction element: Wf^T v + Bf u'
-            n+m .. n+2m-1        c0 = Wf^T acc0 + Bf u'' (relative acceleration, friction-free)
-            n+2m .. n+3m-1       track velocity Bf u' under each friction element
-            n+3m .. +p-1         force of each spring/damper attached to the track
-            n+3m+p .. +p-1       the track velocity under it
-            n+3m+2p .. +md-1     relative velocity of each damper
-
-        ``Wm = M^-1 Wf`` (n, m), ``G`` the Delassus matrix, ``fs``/``fk`` static limits and
-        kinetic forces, ``cd`` damper coefficients, ``lay = [n, m, r, p, md]``.
-        """
         n, r, m = self.n_dof, self.n_inputs, self.n_friction
         nz = 2 * n + 3 * r
         Q, V, U, DU, DDU = (slice(0, n), slice(n, 2 * n), slice(2 * n, 2 * n + r),
@@ -269,9 +284,10 @@ class System:
         p = len(tp_f)
         L = np.vstack([acc, g, c0, vf, np.array(tp_f).reshape(p, nz),
                        np.array(tp_v).reshape(p, nz), gd])
-        c = lambda a: np.array(a, dtype=float, order="C")  # writable: one numba signature
-        return (c(L), c(self.Minv @ fr.W), c(self.G), c(self.fs_max), c(self.f_kinetic),
-                c(dp.coef), np.array([n, m, r, p, dp.coef.size], dtype=np.int64))
+        c = lambda a: np.array(a, dtype=float, order="C")  # noqa: E731  (one numba signature)
+        return KernelModel(L=c(L), Wm=c(self.Minv @ fr.W), G=c(self.G), fs=c(self.fs_max),
+                           fk=c(self.f_kinetic), cd=c(dp.coef), n=n, m=m, r=r, p=p,
+                           md=int(dp.coef.size))
 
 
 def _unique(kind: str, names: list[str]) -> None:

@@ -12,27 +12,27 @@ import time
 import numpy as np
 import pytest
 
-from stickslip import Harmonic, Karnopp, ModelError, Regularized, seed_2dof, simulate
+from stickslip import Exact, Harmonic, Karnopp, ModelError, Regularized, seed_2dof, simulate
 from stickslip.cli import main
-from stickslip.sweep import Dask, Processes, exact_available, omega_grid, open_sweep, \
-    read_journal, sweep
+from stickslip.sweep import Dask, Processes, omega_grid, open_sweep, read_journal, sweep
 
-HAS_EXACT = exact_available()
-needs_exact = pytest.mark.skipif(not HAS_EXACT, reason="Exact treatment not implemented yet")
-TREATMENTS = ["tanh", "karnopp"] + (["exact"] if HAS_EXACT else [])
+TREATMENTS = ["tanh", "karnopp", "exact"]
 COUNTERS = ("n_steps", "n_rejected", "nfev", "n_events")
 
 
 def _treatment(name, C=9000.0, eta=1e-6):
-    from stickslip import Exact
-
     return {"tanh": Regularized(C), "karnopp": Karnopp(eta), "exact": Exact()}[name]
+
+
+def seed_sweep(omega, amplitude, treatments, params=None, **kw):
+    """The seed's sweep: the seed preset under a Harmonic, axes amplitude x omega (x params)."""
+    return sweep({"amplitude": amplitude, "omega": omega, **(params or {})}, treatments, **kw)
 
 
 @pytest.fixture(scope="module")
 def small():
     om = omega_grid(2.0, 40.0, 3)
-    ds = sweep(om, [0.002, 0.02], TREATMENTS, t_end=1.5, engine=Processes(1), progress=False)
+    ds = seed_sweep(om, [0.002, 0.02], TREATMENTS, t_end=1.5, engine=Processes(1), progress=False)
     return om, ds
 
 
@@ -79,7 +79,7 @@ def test_values_equal_single_simulate_calls(small):
 
 def test_params_add_dimensions_and_are_computed_once():
     om = [3.0, 30.0]
-    ds = sweep(om, [0.02], ["tanh", "karnopp"], params={"eta": [1e-4, 1e-6], "m2": [8e3, 1.2e4]},
+    ds = seed_sweep(om, [0.02], ["tanh", "karnopp"], params={"eta": [1e-4, 1e-6], "m2": [8e3, 1.2e4]},
                t_end=1.0, record=False, engine=Processes(1), progress=False)
     assert ds.nfev.dims == ("treatment", "amplitude", "omega", "eta", "m2")
     assert ds.eta.attrs["units"] == "m/s" and ds.m2.attrs["units"] == "kg"
@@ -98,18 +98,18 @@ def test_params_add_dimensions_and_are_computed_once():
 def test_fig8_shape_on_rhs_evaluation_ratios():
     """Seed Fig. 8, machine-independent: long stick (A = 2 mm, omega <= 2) makes the
     regularized model >= 10x as costly; mostly slip (A = 20 mm, omega >= 20) <= 1.5x."""
-    low = sweep([1.0, 1.4, 2.0], [0.002], ["tanh", "karnopp"], t_end=10.0, record=False,
+    low = seed_sweep([1.0, 1.4, 2.0], [0.002], ["tanh", "karnopp"], t_end=10.0, record=False,
                 engine=Processes(1), progress=False)
     r = low.nfev.sel(treatment="tanh") / low.nfev.sel(treatment="karnopp")
     assert (r >= 10).all(), r.values
-    high = sweep([20.0, 45.0, 100.0], [0.02], ["tanh", "karnopp"], t_end=10.0, record=False,
+    high = seed_sweep([20.0, 45.0, 100.0], [0.02], ["tanh", "karnopp"], t_end=10.0, record=False,
                  engine=Processes(1), progress=False)
     r = high.nfev.sel(treatment="tanh") / high.nfev.sel(treatment="karnopp")
     assert (r <= 1.5).all(), r.values
 
 
 def test_failing_point_is_recorded_not_fatal():
-    ds = sweep([5.0, 50.0], [0.02], ["tanh", "karnopp"], params={"max_steps": [40, 10_000_000]},
+    ds = seed_sweep([5.0, 50.0], [0.02], ["tanh", "karnopp"], params={"max_steps": [40, 10_000_000]},
                t_end=1.0, engine=Processes(1), progress=False)
     bad = ds.sel(max_steps=40)
     assert (bad.status == "max_steps").all()
@@ -123,8 +123,8 @@ def test_failing_point_is_recorded_not_fatal():
 def test_dask_local_cluster_equals_local():
     om = omega_grid(2.0, 50.0, 4)
     kw = dict(t_end=1.0, record=True, progress=False)
-    local = sweep(om, [0.02], ["tanh", "karnopp"], engine=Processes(1), **kw)
-    dask = sweep(om, [0.02], ["tanh", "karnopp"],
+    local = seed_sweep(om, [0.02], ["tanh", "karnopp"], engine=Processes(1), **kw)
+    dask = seed_sweep(om, [0.02], ["tanh", "karnopp"],
                  engine=Dask(n_workers=2, processes=False), batch_size=2, **kw)
     assert dask.attrs["engine"].startswith("Dask LocalCluster")
     for v in COUNTERS + ("stick_fraction", "max_abs_y", "max_abs_Ff", "status"):
@@ -133,8 +133,8 @@ def test_dask_local_cluster_equals_local():
 
 def test_local_processes_equal_in_process():
     om = omega_grid(2.0, 50.0, 4)
-    a = sweep(om, [0.02], ["karnopp"], t_end=1.0, engine=Processes(1), progress=False)
-    b = sweep(om, [0.02], ["karnopp"], t_end=1.0, engine=Processes(2), batch_size=1,
+    a = seed_sweep(om, [0.02], ["karnopp"], t_end=1.0, engine=Processes(1), progress=False)
+    b = seed_sweep(om, [0.02], ["karnopp"], t_end=1.0, engine=Processes(2), batch_size=1,
               progress=False)
     for v in COUNTERS + ("stick_fraction", "max_abs_y"):
         np.testing.assert_array_equal(a[v].values, b[v].values, err_msg=v)
@@ -143,8 +143,9 @@ def test_local_processes_equal_in_process():
 _KILLED_SWEEP = textwrap.dedent("""
     import sys
     from stickslip.sweep import Processes, omega_grid, sweep
-    sweep(omega_grid(1.0, 100.0, 40), [0.002, 0.02], ["tanh", "karnopp"], t_end=4.0,
-          record=False, out=sys.argv[1], engine=Processes(2), batch_size=2, progress=False)
+    sweep({"amplitude": [0.002, 0.02], "omega": omega_grid(1.0, 100.0, 40)},
+          ["tanh", "karnopp"], t_end=4.0, record=False, out=sys.argv[1], engine=Processes(2),
+          batch_size=2, progress=False)
 """)
 
 
@@ -171,7 +172,7 @@ def test_resume_after_kill_loses_nothing_and_recomputes_nothing(tmp_path):
     n_total = 40 * 2 * 2
     assert 8 <= len(saved) < n_total
 
-    resumed = sweep(omega_grid(1.0, 100.0, 40), [0.002, 0.02], ["tanh", "karnopp"], t_end=4.0,
+    resumed = seed_sweep(omega_grid(1.0, 100.0, 40), [0.002, 0.02], ["tanh", "karnopp"], t_end=4.0,
                     record=False, out=out, engine=Processes(1), progress=False)
     assert resumed.attrs["n_reused"] == len(saved)
     assert resumed.attrs["n_computed"] == n_total - len(saved)
@@ -179,7 +180,7 @@ def test_resume_after_kill_loses_nothing_and_recomputes_nothing(tmp_path):
     lines = [json.loads(x) for x in journal.read_text().splitlines()[1:]]
     assert len(lines) == n_total == len(read_journal(journal))
 
-    fresh = sweep(omega_grid(1.0, 100.0, 40), [0.002, 0.02], ["tanh", "karnopp"], t_end=4.0,
+    fresh = seed_sweep(omega_grid(1.0, 100.0, 40), [0.002, 0.02], ["tanh", "karnopp"], t_end=4.0,
                   record=False, engine=Processes(1), progress=False)
     for v in COUNTERS + ("status", "t_reached_s"):
         np.testing.assert_array_equal(resumed[v].values, fresh[v].values, err_msg=v)
@@ -187,28 +188,32 @@ def test_resume_after_kill_loses_nothing_and_recomputes_nothing(tmp_path):
     for v in COUNTERS + ("status",):
         np.testing.assert_array_equal(on_disk[v].values, fresh[v].values, err_msg=v)
     # a second rerun computes nothing
-    again = sweep(omega_grid(1.0, 100.0, 40), [0.002, 0.02], ["tanh", "karnopp"], t_end=4.0,
+    again = seed_sweep(omega_grid(1.0, 100.0, 40), [0.002, 0.02], ["tanh", "karnopp"], t_end=4.0,
                   record=False, out=out, engine=Processes(1), progress=False)
     assert again.attrs["n_computed"] == 0
 
 
-def test_journal_skips_torn_last_line(tmp_path):
+def test_journal_repairs_torn_last_line(tmp_path, capsys):
     out = tmp_path / "s.nc"
-    sweep([5.0, 9.0], [0.02], ["karnopp"], t_end=0.5, out=out, engine=Processes(1),
+    seed_sweep([5.0, 9.0], [0.02], ["karnopp"], t_end=0.5, out=out, engine=Processes(1),
           progress=False)
     j = tmp_path / "s.nc.journal.jsonl"
     text = j.read_text().splitlines(keepends=True)
     j.write_text("".join(text[:-1]) + text[-1][: len(text[-1]) // 2])  # torn by a kill
     assert len(read_journal(j)) == 1
-    ds = sweep([5.0, 9.0], [0.02], ["karnopp"], t_end=0.5, out=out, engine=Processes(1),
-               progress=False)
+    ds = seed_sweep([5.0, 9.0], [0.02], ["karnopp"], t_end=0.5, out=out, engine=Processes(1),
+                    progress=False)
     assert ds.attrs["n_computed"] == 1 and ds.attrs["n_reused"] == 1
+    # the torn tail was cut off once (nothing appended onto it): every line is whole JSON
+    lines = j.read_text().splitlines()
+    assert len(lines) == 3 and all(json.loads(x) for x in lines)
+    assert "torn line" in capsys.readouterr().err
 
 
 def test_netcdf_round_trip(tmp_path, small):
     _, ds = small
     out = tmp_path / "rt.nc"
-    ds2 = sweep(ds.omega.values, ds.amplitude.values, list(ds.treatment.values), t_end=1.5,
+    ds2 = seed_sweep(ds.omega.values, ds.amplitude.values, list(ds.treatment.values), t_end=1.5,
                 out=out, engine=Processes(1), progress=False)
     back = open_sweep(out)
     assert list(back.treatment.values) == list(ds2.treatment.values)
@@ -217,9 +222,8 @@ def test_netcdf_round_trip(tmp_path, small):
     assert back.max_abs_Ff.attrs["units"] == "N" and back.omega.attrs["units"] == "rad/s"
 
 
-@needs_exact
 def test_exact_points_count_events():
-    ds = sweep([5.0], [0.02], ["exact"], t_end=2.0, engine=Processes(1), progress=False)
+    ds = seed_sweep([5.0], [0.02], ["exact"], t_end=2.0, engine=Processes(1), progress=False)
     assert int(ds.n_events.squeeze()) > 0
     assert str(ds.status.squeeze().values) == "success"
 
@@ -227,7 +231,7 @@ def test_exact_points_count_events():
 @pytest.mark.parametrize("kwargs, match", [
     (dict(treatments=["coulomb"]), "treatments"),
     (dict(params={"foo": [1.0]}), "not a parameter"),
-    (dict(params={"omega": [1.0]}), "built-in dimension"),
+    (dict(params={"treatment": [1.0]}), "built-in dimension"),
     (dict(params={"eta": [1e-4, 1e-4]}), "repeated"),
     (dict(params={"eta": [-1.0]}), "eta"),
     (dict(omega=[1.0, 1.0]), "repeated"),
@@ -238,10 +242,11 @@ def test_exact_points_count_events():
     (dict(engine="dask"), "engine"),
 ])
 def test_bad_input_raises_model_error(kwargs, match):
-    args = dict(omega=[5.0], amplitude=[0.02], treatments=["karnopp"], progress=False)
+    args = dict(omega=[5.0], amplitude=[0.02], treatments=["karnopp"], t_end=1.0,
+                progress=False)
     args.update(kwargs)
     with pytest.raises(ModelError, match=match):
-        sweep(**args)
+        seed_sweep(**args)
 
 
 def test_omega_grid():
@@ -277,3 +282,46 @@ def test_cli_sweep_bad_input_exits_2(tmp_path, capsys, argv, match):
     assert exc.value.code == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and match in err
+
+
+def pitching_frame(k_front: float = 2e5):
+    """Not the seed: one pitching frame on two delayed track inputs, a spring and a friction
+    element at each end."""
+    from stickslip import Body, BodyPoint, FrictionElement, Spring, System, TrackPoint
+
+    f, r = BodyPoint("frame", 1.0), BodyPoint("frame", -1.0)
+    return System((Body("frame", 800.0, pitch_inertia=300.0),),
+                  (Spring("kf", f, TrackPoint(0), k_front), Spring("kr", r, TrackPoint(1), 2e5),
+                   FrictionElement("front", f, TrackPoint(0), 400.0),
+                   FrictionElement("rear", r, TrackPoint(1), 300.0)),
+                  input_delays=(0.0, 0.1))
+
+
+def sampled_bump(depth: float = 0.01):
+    """Not a harmonic: a sampled Gaussian bump of the given depth (m)."""
+    from stickslip import SampledTrack
+
+    t = np.linspace(0.0, 2.0, 401)
+    return SampledTrack(t, depth * np.exp(-(((t - 0.3) / 0.05) ** 2)))
+
+
+def test_any_system_under_any_excitation():
+    axes = {"depth": [0.005, 0.01], "k_front": [1e5, 2e5]}
+    ds = sweep(axes, ["karnopp", "exact"], system=pitching_frame, excitation=sampled_bump,
+               t_end=0.8, engine=Processes(1), progress=False)
+    assert ds.nfev.dims == ("treatment", "depth", "k_front")
+    # names and descriptions come from the structure, not from the seed
+    assert list(ds.element.values) == ["front", "rear"]
+    assert list(ds.dof.values) == ["y1", "theta1"]
+    assert "frame" in str(ds.element_description.values[0])
+    assert "pitch" in str(ds.dof_description.values[1])
+    assert ds.depth.attrs["consumer"] == "excitation" and ds.k_front.attrs["consumer"] == "system"
+    assert ds.attrs["excitation"].endswith("sampled_bump")
+    for d in axes["depth"]:
+        for k in axes["k_front"]:
+            for tname, tr in (("karnopp", Karnopp(1e-6)), ("exact", Exact())):
+                res = simulate(pitching_frame(k), sampled_bump(d), tr, t_span=0.8)
+                p = ds.sel(treatment=tname, depth=d, k_front=k)
+                assert int(p.nfev) == res.stats.nfev and int(p.n_events) == res.stats.n_events
+                np.testing.assert_array_equal(p.stick_fraction.values, res.stick_fraction())
+    assert (ds.status == "success").all()

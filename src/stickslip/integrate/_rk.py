@@ -1,21 +1,16 @@
-"""Compiled kernels (numba, ``cache=True``): inputs, friction forces, right-hand side, RK driver.
+"""Compiled Runge-Kutta kernels (numba, ``cache=True``): right-hand side, step control, driver.
 
-Nothing here calls back into Python. A kernel sees the model only through arrays:
-
-``ka`` (from ``System.kernel_arrays()``) = ``(L, Wm, G, fs, fk, cd, lay)``: every linear
-quantity the right-hand side needs is a row of ``L`` applied to ``z = [q, v, u, u', u'']`` (see
-that method for the row layout); ``Wm = M^-1 Wf``; ``G`` the Delassus matrix; ``lay = [n, m, r,
-p, md]``. (One dense map instead of many small matrix loops: a 2-DOF right-hand side costs
-~40 ns instead of ~180 ns, measured.)
-
-``exc`` = ``(kind, data, delays)`` (see ``excitation.py``); ``tcode``/``tpar``: treatment code
-(``friction.REGULARIZED``/``KARNOPP``) and its parameters (``[C, stick_level]`` or ``[eta]``).
+Nothing here calls back into Python. A kernel sees the model only through a `KernelModel`
+(``contracts.py``: every linear quantity the right-hand side needs is a row of ``km.L`` applied
+to ``z = [q, v, u, u', u'']``; one dense map instead of many small matrix loops: a 2-DOF
+right-hand side costs ~40 ns instead of ~180 ns, measured) and the input through a
+`KernelInput`; ``tpar`` holds the treatment's parameters (``[C, stick_level]`` or ``[eta]``).
 
 State ``y = [q, v]`` (2n). `powers` gives, at a state the RHS just evaluated, ``P_in`` (work
 rate of the track on the structure, ``sum_e F_e beta_e . u'``), ``P_fric`` (``sum_j Ff_j
 vrel_j``) and ``P_visc`` (``sum_d c_d vrel_d^2``); the `work_integrals_*` kernels integrate them
 over each accepted step with the step's own stages and weights -- on demand, outside the timed
-solve -- so that ``E(t) - E(0) = W_in - W_fric - W_visc`` can be checked (DESIGN.md §4).
+solve -- so that ``E(t) - E(0) = W_in - W_fric - W_visc`` can be checked.
 
 The treatment and the sizes are compile-time constants of the solvers (`rk_solve_regularized`,
 `rk_solve_karnopp`; ``dims``): measured, runtime branches and sizes cost 30% and 15%.
@@ -28,194 +23,23 @@ import math
 import numpy as np
 from numba import njit
 
-REGULARIZED = 0
-KARNOPP = 1
+from ..codes import MAX_STEPS, STEP_TOO_SMALL, SUCCESS
+from ._box import box_solve
+from ._inputs import input_eval
+from .contracts import RKRun, Rows
 
-STATUS_SUCCESS = 0
-STATUS_MAX_STEPS = 1
-STATUS_STEP_TOO_SMALL = 2
+REGULARIZED = 0  # compile-time treatment codes of the two RK specializations below
+KARNOPP = 1
 
 SAFETY = 0.9  # scipy.integrate._ivp.rk: the same three constants, so the steps are the same
 MIN_FACTOR = 0.2
 MAX_FACTOR = 10.0
 
 
-@njit(cache=True, inline="always")
-def input_eval(kind, data, delays, t, out, off):
-    """Track input of every channel at time t, ``u_i = x(t - delays_i)``, and its derivatives,
-    written to ``out[off + i]``, ``out[off + r + i]``, ``out[off + 2r + i]``."""
-    r = delays.size
-    for i in range(r):
-        tt = t - delays[i]
-        s0 = 0.0
-        s1 = 0.0
-        s2 = 0.0
-        if kind == 0:  # sum of harmonics: rows [amplitude, omega, phase]
-            for h in range(data.shape[0]):
-                a = data[h, 0]
-                w = data[h, 1]
-                arg = w * tt + data[h, 2]
-                sn = math.sin(arg)
-                s0 += a * sn
-                s1 += a * w * math.cos(arg)
-                s2 -= a * w * w * sn
-        else:  # cubic spline: rows [t_k, a0, a1, a2, a3]
-            nk = data.shape[0]
-            if tt < data[0, 0]:  # before the first sample: hold it (at t[0] the spline runs)
-                s0 = data[0, 1]
-            elif tt >= data[nk - 1, 0]:
-                s0 = data[nk - 1, 1]
-            else:
-                k = np.searchsorted(data[:, 0], tt, side="right") - 1
-                d = tt - data[k, 0]
-                a0, a1, a2, a3 = data[k, 1], data[k, 2], data[k, 3], data[k, 4]
-                s0 = a0 + d * (a1 + d * (a2 + d * a3))
-                s1 = a1 + d * (2.0 * a2 + 3.0 * d * a3)
-                s2 = 2.0 * a2 + 6.0 * d * a3
-        out[off + i] = s0
-        out[off + r + i] = s1
-        out[off + 2 * r + i] = s2
-
-
 @njit(cache=True)
-def _solve_dense(A, b, rb, ns):
-    """Solve ``A[:ns,:ns] x = b[rb, :ns]`` in place (Gaussian elimination, partial pivoting)."""
-    for k in range(ns):
-        p = k
-        big = abs(A[k, k])
-        for i in range(k + 1, ns):
-            if abs(A[i, k]) > big:
-                big = abs(A[i, k])
-                p = i
-        if p != k:
-            for j in range(ns):
-                tmp = A[k, j]
-                A[k, j] = A[p, j]
-                A[p, j] = tmp
-            tmp = b[rb, k]
-            b[rb, k] = b[rb, p]
-            b[rb, p] = tmp
-        for i in range(k + 1, ns):
-            f = A[i, k] / A[k, k]
-            for j in range(k, ns):
-                A[i, j] -= f * A[k, j]
-            b[rb, i] -= f * b[rb, k]
-    for k in range(ns - 1, -1, -1):
-        s = b[rb, k]
-        for j in range(k + 1, ns):
-            s -= A[k, j] * b[rb, j]
-        b[rb, k] = s / A[k, k]
-
-
-@njit(cache=True)
-def box_solve(G, ns, fb, ib, Gw):
-    """Solve the box problem of DESIGN.md §2 for the stuck set ``ib[0, :ns]``.
-
-    The stuck elements are ``S = ib[0, :ns]``, the right-hand sides ``c = fb[0]``, the limits
-    ``lim = fb[1]``; the solution is written to ``F = fb[2]`` (2-D work arrays indexed by row,
-    so the hot path creates no array views). Find ``F`` (ns) with ``a = c - G_SS F`` such
-    that for each j: ``|F_j| < lim_j`` and ``a_j = 0``, or ``F_j = +lim_j`` and ``a_j >= 0``, or ``F_j = -lim_j`` and ``a_j <= 0``.
-    ``G_SS`` is symmetric positive definite, so the solution is unique (a strictly convex QP
-    over a box). Method: block principal pivoting (Judice & Pires 1994) with Murty's
-    least-index rule as the finite fallback; exact up to rounding for any ns.
-    Work: ``Gw`` (m,m), ``fb[3]``, ``ib[1]`` (state: -1 lower, 0 free, +1 upper), ``ib[2]``.
-    Returns the number of pivoting iterations (``-1`` if it failed to converge).
-    """
-    if ns == 0:
-        return 0
-    if ns == 1:
-        j = ib[0, 0]
-        f = fb[0, 0] / G[j, j]
-        fb[2, 0] = min(max(f, -fb[1, 0]), fb[1, 0])
-        return 1
-    if ns == 2:  # fast path: the unconstrained solution, if it is inside the box, is the answer
-        j0 = ib[0, 0]
-        j1 = ib[0, 1]
-        g00 = G[j0, j0]
-        g01 = G[j0, j1]
-        g11 = G[j1, j1]
-        det = g00 * g11 - g01 * g01
-        f0 = (g11 * fb[0, 0] - g01 * fb[0, 1]) / det
-        f1 = (g00 * fb[0, 1] - g01 * fb[0, 0]) / det
-        if abs(f0) <= fb[1, 0] and abs(f1) <= fb[1, 1]:
-            fb[2, 0] = f0
-            fb[2, 1] = f1
-            return 1
-    for i in range(ns):
-        ib[1, i] = 0
-    best = ns + 1
-    backups = 3
-    scale = 0.0
-    for i in range(ns):
-        scale = max(scale, abs(fb[0, i]))
-    tol = 1e-13 * (scale + 1e-300)
-    for it in range(1, 50 * ns + 100):
-        # solve the free block with the bound ones at their limits
-        nf = 0
-        for i in range(ns):
-            if ib[1, i] == 0:
-                ib[2, nf] = i
-                nf += 1
-            else:
-                fb[2, i] = ib[1, i] * fb[1, i]
-        for a_ in range(nf):
-            i = ib[2, a_]
-            s = fb[0, i]
-            for k in range(ns):
-                if ib[1, k] != 0:
-                    s -= G[ib[0, i], ib[0, k]] * fb[2, k]
-            fb[3, a_] = s
-            for b_ in range(nf):
-                Gw[a_, b_] = G[ib[0, i], ib[0, ib[2, b_]]]
-        _solve_dense(Gw, fb, 3, nf)
-        for a_ in range(nf):
-            fb[2, ib[2, a_]] = fb[3, a_]
-        # infeasibilities
-        nbad = 0
-        first = -1
-        for i in range(ns):
-            bad = False
-            if ib[1, i] == 0:
-                bad = abs(fb[2, i]) > fb[1, i] * (1.0 + 1e-14)
-            else:
-                a = fb[0, i]
-                for k in range(ns):
-                    a -= G[ib[0, i], ib[0, k]] * fb[2, k]
-                bad = ib[1, i] * a < -tol
-            if bad:
-                nbad += 1
-                if first < 0:
-                    first = i
-        if nbad == 0:
-            return it
-        if nbad < best:
-            best = nbad
-            backups = 3
-            flip_all = True
-        elif backups > 0:
-            backups -= 1
-            flip_all = True
-        else:
-            flip_all = False
-        for i in range(ns):
-            if not flip_all and i != first:
-                continue
-            if ib[1, i] == 0:
-                if abs(fb[2, i]) > fb[1, i] * (1.0 + 1e-14):
-                    ib[1, i] = 1 if fb[2, i] > 0 else -1
-            else:
-                a = fb[0, i]
-                for k in range(ns):
-                    a -= G[ib[0, i], ib[0, k]] * fb[2, k]
-                if ib[1, i] * a < -tol:
-                    ib[1, i] = 0
-    return -1
-
-
-@njit(cache=True)
-def make_work(ka, exc):
-    L, lay = ka[0], ka[6]
-    m = max(lay[1], 1)
+def make_work(km):
+    L = km.L
+    m = max(km.m, 1)
     return (np.zeros(L.shape[1]), np.zeros(L.shape[0]), np.zeros(m),
             np.zeros((5, m)), np.zeros((4, m), np.int64), np.zeros((m, m)))
 
@@ -229,7 +53,7 @@ def _row(L, k, z):
 
 
 @njit(cache=True, inline="always")
-def rhs(t, y, n, m, r, L, Wm, G, fs, fk, cd, lay, ekind, edata, edelays, tcode, tpar,
+def rhs(t, y, n, m, r, L, Wm, G, fs, fk, ekind, edata, edelays, tcode, tpar,
         z, rv, F, fb, ib, Gw, out, k):
     """``out[k, :] = f(t, y)`` for treatment ``tcode``. Leaves ``z = [q, v, u, u', u'']`` in ``z``, the friction-free accelerations
     and the relative velocities in ``rv``, the friction forces in ``F``.
@@ -283,13 +107,15 @@ def rhs(t, y, n, m, r, L, Wm, G, fs, fk, cd, lay, ekind, edata, edelays, tcode, 
 
 
 @njit(cache=True)
-def powers(L, cd, lay, z, rv, F):
+def powers(km, z, rv, F):
     """Powers (W) at the state `rhs` just evaluated: track input ``sum_e F_e beta_e . u'``,
     friction ``sum_j Ff_j vrel_j`` and viscous ``sum_d c_d vrel_d^2``."""
-    n = lay[0]
-    m = lay[1]
-    p = lay[3]
-    md = lay[4]
+    L = km.L
+    cd = km.cd
+    n = km.n
+    m = km.m
+    p = km.p
+    md = km.md
     p_in = 0.0
     p_fr = 0.0
     for j in range(m):
@@ -351,8 +177,8 @@ def _rms(x):
 
 
 @njit(cache=True, inline="always")
-def _rk_solve(dims, ka, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
-             rtol, atol, first_step, max_step, max_steps, record):
+def _rk_solve(dims, km, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
+              rtol, atol, first_step, max_step, max_steps, record):
     """Adaptive explicit RK with scipy's ``RungeKutta`` step control, step for step.
 
     Same error norm (RMS of ``h E.K / (atol + rtol max(|y|, |y_new|))``), same initial step
@@ -360,14 +186,14 @@ def _rk_solve(dims, ka, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
     MIN_FACTOR 0.2, MAX_FACTOR 10, no growth right after a rejection), same minimum step
     (``10 * spacing(t)``). ``first_step <= 0`` selects the initial step automatically.
 
-    Returns ``(ts, ys, counts, status)``: accepted times (N,), states (N, 2n),
-    ``counts = [n_steps, n_rejected, nfev]`` and a status code. The step sizes are not stored:
+    Returns an `RKRun`: accepted times (N,), states (N, 2n), counters and a status code
+    (``stickslip.codes``). The step sizes are not stored:
     ``h = t_new - t`` exactly, so ``np.diff(ts)`` gives them bit for bit. With ``record``
     False only the first and last rows are kept.
     """
-    L, Wm, G, fs, fk, cd, lay = ka
-    ekind, edata, edelays = exc
-    z, rv, F, fb, ib, Gw = make_work(ka, exc)
+    L, Wm, G, fs, fk = km.L, km.Wm, km.G, km.fs, km.fk
+    ekind, edata, edelays = exc.kind, exc.data, exc.delays
+    z, rv, F, fb, ib, Gw = make_work(km)
     # sizes as compile-time constants: ``dims`` holds tuples of lengths n, m, r and the number
     # of stages, so each structure gets its own specialization (measured: 15% faster steps)
     n = len(dims[0])
@@ -380,7 +206,7 @@ def _rk_solve(dims, ka, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
     ynew = np.empty(ny)
     err = np.empty(ny)
     y = y0.copy()
-    rhs(t0, y, n, m, r, L, Wm, G, fs, fk, cd, lay, ekind, edata, edelays, tcode, tpar,
+    rhs(t0, y, n, m, r, L, Wm, G, fs, fk, ekind, edata, edelays, tcode, tpar,
         z, rv, F, fb, ib, Gw, Kst, 0)
     nfev = 1
     if first_step > 0.0:
@@ -397,7 +223,7 @@ def _rk_solve(dims, ka, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
         h0 = initial_step_h0(d0, d1, interval)
         for i in range(ny):
             ytmp[i] = y[i] + h0 * Kst[0, i]
-        rhs(t0 + h0, ytmp, n, m, r, L, Wm, G, fs, fk, cd, lay, ekind, edata, edelays, tcode,
+        rhs(t0 + h0, ytmp, n, m, r, L, Wm, G, fs, fk, ekind, edata, edelays, tcode,
             tpar, z, rv, F, fb, ib, Gw, Kst, ns)
         nfev += 1
         for i in range(ny):
@@ -416,10 +242,10 @@ def _rk_solve(dims, ka, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
     t = t0
     n_steps = 0
     n_rej = 0
-    status = STATUS_SUCCESS
+    status = SUCCESS
     while t < t1:
         if n_steps >= max_steps:
-            status = STATUS_MAX_STEPS
+            status = MAX_STEPS
             break
         min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
         if h_abs > max_step:
@@ -429,7 +255,7 @@ def _rk_solve(dims, ka, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
         rejected = False
         while True:
             if h_abs < min_step:
-                status = STATUS_STEP_TOO_SMALL
+                status = STEP_TOO_SMALL
                 break
             t_new = t + h_abs
             if t_new > t1:
@@ -443,14 +269,14 @@ def _rk_solve(dims, ka, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
                     for j in range(s):
                         acc += A[s, j] * Kst[j, i]
                     ytmp[i] = y[i] + h * acc
-                rhs(t + C[s] * h, ytmp, n, m, r, L, Wm, G, fs, fk, cd, lay, ekind, edata, edelays,
+                rhs(t + C[s] * h, ytmp, n, m, r, L, Wm, G, fs, fk, ekind, edata, edelays,
                     tcode, tpar, z, rv, F, fb, ib, Gw, Kst, s)
             for i in range(ny):
                 acc = 0.0
                 for j in range(ns):
                     acc += B[j] * Kst[j, i]
                 ynew[i] = y[i] + h * acc
-            rhs(t + h, ynew, n, m, r, L, Wm, G, fs, fk, cd, lay, ekind, edata, edelays, tcode,
+            rhs(t + h, ynew, n, m, r, L, Wm, G, fs, fk, ekind, edata, edelays, tcode,
                 tpar, z, rv, F, fb, ib, Gw, Kst, ns)
             nfev += ns
             for i in range(ny):
@@ -464,7 +290,7 @@ def _rk_solve(dims, ka, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
                 break
             rejected = True
             n_rej += 1
-        if status != STATUS_SUCCESS:
+        if status != SUCCESS:
             break
         t = t_new
         for i in range(ny):
@@ -487,34 +313,33 @@ def _rk_solve(dims, ka, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
         ts[row] = t
         for i in range(ny):
             ys[row, i] = y[i]
-    counts = np.array([n_steps, n_rej, nfev], dtype=np.int64)
-    return ts[:nrow], ys[:nrow], counts, status
+    return RKRun(ts[:nrow], ys[:nrow], n_steps, n_rej, nfev, status)
 
 
 @njit(cache=True)
-def rk_solve_regularized(dims, ka, exc, tpar, A, B, C, E, error_order, t0, t1, y0,
+def rk_solve_regularized(dims, km, exc, tpar, A, B, C, E, error_order, t0, t1, y0,
                          rtol, atol, first_step, max_step, max_steps, record):
     """`_rk_solve` specialized for the tanh law (a constant ``tcode`` prunes the other branch;
     a runtime branch on the treatment in the hot loop costs ~30%, measured)."""
-    return _rk_solve(dims, ka, exc, REGULARIZED, tpar, A, B, C, E, error_order, t0, t1, y0,
+    return _rk_solve(dims, km, exc, REGULARIZED, tpar, A, B, C, E, error_order, t0, t1, y0,
                      rtol, atol, first_step, max_step, max_steps, record)
 
 
 @njit(cache=True)
-def rk_solve_karnopp(dims, ka, exc, tpar, A, B, C, E, error_order, t0, t1, y0,
+def rk_solve_karnopp(dims, km, exc, tpar, A, B, C, E, error_order, t0, t1, y0,
                      rtol, atol, first_step, max_step, max_steps, record):
     """`_rk_solve` specialized for the Karnopp switch model."""
-    return _rk_solve(dims, ka, exc, KARNOPP, tpar, A, B, C, E, error_order, t0, t1, y0,
+    return _rk_solve(dims, km, exc, KARNOPP, tpar, A, B, C, E, error_order, t0, t1, y0,
                      rtol, atol, first_step, max_step, max_steps, record)
 
 
 @njit(cache=True, inline="always")
-def _evaluate_rows(ka, exc, tcode, tpar, ts, ys):
-    L, Wm, G, fs, fk, cd, lay = ka
-    ekind, edata, edelays = exc
-    z, rv, F, fb, ib, Gw = make_work(ka, exc)
+def _evaluate_rows(km, exc, tcode, tpar, ts, ys):
+    L, Wm, G, fs, fk = km.L, km.Wm, km.G, km.fs, km.fk
+    ekind, edata, edelays = exc.kind, exc.data, exc.delays
+    z, rv, F, fb, ib, Gw = make_work(km)
     N = ts.size
-    n, m, r = lay[0], lay[1], lay[2]
+    n, m, r = km.n, km.m, km.r
     ny = 2 * n
     dy = np.empty((1, ny))
     y = np.empty(ny)
@@ -526,7 +351,7 @@ def _evaluate_rows(ka, exc, tcode, tpar, ts, ys):
     for k in range(N):
         for i in range(ny):
             y[i] = ys[k, i]
-        rhs(ts[k], y, n, m, r, L, Wm, G, fs, fk, cd, lay, ekind, edata, edelays, tcode, tpar,
+        rhs(ts[k], y, n, m, r, L, Wm, G, fs, fk, ekind, edata, edelays, tcode, tpar,
             z, rv, F, fb, ib, Gw, dy, 0)
         for i in range(r):
             u[k, i] = z[2 * n + i]
@@ -536,16 +361,16 @@ def _evaluate_rows(ka, exc, tcode, tpar, ts, ys):
         for j in range(m):
             vrel[k, j] = rv[n + j]
             Ff[k, j] = F[j]
-    return u, du, acc, vrel, Ff
+    return Rows(u, du, acc, vrel, Ff)
 
 
 @njit(cache=True, inline="always")
-def _work_integrals(ka, exc, tcode, tpar, A, B, C, ts, ys, hs):
-    L, Wm, G, fs, fk, cd, lay = ka
-    ekind, edata, edelays = exc
-    z, rv, F, fb, ib, Gw = make_work(ka, exc)
+def _work_integrals(km, exc, tcode, tpar, A, B, C, ts, ys, hs):
+    L, Wm, G, fs, fk = km.L, km.Wm, km.G, km.fs, km.fk
+    ekind, edata, edelays = exc.kind, exc.data, exc.delays
+    z, rv, F, fb, ib, Gw = make_work(km)
     N = ts.size
-    n, m, r = lay[0], lay[1], lay[2]
+    n, m, r = km.n, km.m, km.r
     ny = 2 * n
     ns = B.size
     Kst = np.empty((ns + 1, ny))
@@ -571,9 +396,9 @@ def _work_integrals(ka, exc, tcode, tpar, A, B, C, ts, ys, hs):
                     for j in range(s):
                         a_ += A[s, j] * Kst[j, i]
                     ytmp[i] = y[i] + h * a_
-            rhs(ts[k] + C[s] * h, ytmp, n, m, r, L, Wm, G, fs, fk, cd, lay, ekind, edata, edelays,
+            rhs(ts[k] + C[s] * h, ytmp, n, m, r, L, Wm, G, fs, fk, ekind, edata, edelays,
                 tcode, tpar, z, rv, F, fb, ib, Gw, Kst, s)
-            p = powers(L, cd, lay, z, rv, F)
+            p = powers(km, z, rv, F)
             for c_ in range(3):
                 Pst[s, c_] = p[c_]
         for c_ in range(3):
@@ -585,31 +410,31 @@ def _work_integrals(ka, exc, tcode, tpar, A, B, C, ts, ys, hs):
 
 
 @njit(cache=True)
-def evaluate_rows_regularized(ka, exc, tpar, ts, ys):
+def evaluate_rows_regularized(km, exc, tpar, ts, ys):
     """Track input, accelerations, relative velocities and friction forces at the recorded
     states of a tanh run: ``(u, du, acc, vrel, Ff)``, time-major. The friction law depends on
     ``(t, y)`` only, so these are exactly the values the integrator used."""
-    return _evaluate_rows(ka, exc, REGULARIZED, tpar, ts, ys)
+    return _evaluate_rows(km, exc, REGULARIZED, tpar, ts, ys)
 
 
 @njit(cache=True)
-def evaluate_rows_karnopp(ka, exc, tpar, ts, ys):
+def evaluate_rows_karnopp(km, exc, tpar, ts, ys):
     """`evaluate_rows_regularized` for a Karnopp run."""
-    return _evaluate_rows(ka, exc, KARNOPP, tpar, ts, ys)
+    return _evaluate_rows(km, exc, KARNOPP, tpar, ts, ys)
 
 
 @njit(cache=True)
-def work_integrals_regularized(ka, exc, tpar, A, B, C, ts, ys, hs):
+def work_integrals_regularized(km, exc, tpar, A, B, C, ts, ys, hs):
     """Cumulative works (N, 3: track input, friction, viscous) of a tanh run.
 
     Re-evaluates each accepted step's stages (``A``, ``C`` of the tableau that made it: same
     arithmetic, so the same values) and weights the powers by ``B``, the quadrature consistent
     with the integration -- computed on demand, outside the timed solve.
     """
-    return _work_integrals(ka, exc, REGULARIZED, tpar, A, B, C, ts, ys, hs)
+    return _work_integrals(km, exc, REGULARIZED, tpar, A, B, C, ts, ys, hs)
 
 
 @njit(cache=True)
-def work_integrals_karnopp(ka, exc, tpar, A, B, C, ts, ys, hs):
+def work_integrals_karnopp(km, exc, tpar, A, B, C, ts, ys, hs):
     """`work_integrals_regularized` for a Karnopp run."""
-    return _work_integrals(ka, exc, KARNOPP, tpar, A, B, C, ts, ys, hs)
+    return _work_integrals(km, exc, KARNOPP, tpar, A, B, C, ts, ys, hs)

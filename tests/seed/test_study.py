@@ -9,9 +9,7 @@ import pytest
 
 from stickslip.cli import main
 from stickslip.errors import ModelError
-from stickslip.study import compare, exact_available, reproduce
-
-HAS_EXACT = exact_available()
+from stickslip.seed import compare, reproduce
 
 
 @pytest.fixture(scope="module")
@@ -29,15 +27,12 @@ def _row(c, quantity):
 def test_compare_has_every_criterion(cmp_):
     crit = {r.criterion for r in cmp_.rows}
     expected = {"stick phases captured", "stability vs tolerance", "computation",
-                "predictive power"} | ({"error against Exact"} if HAS_EXACT else set())
+                "predictive power", "error against Exact"}
     assert crit == expected
-    assert cmp_.treatments == (("tanh", "karnopp", "exact") if HAS_EXACT else
-                               ("tanh", "karnopp"))
+    assert cmp_.treatments == ("tanh", "karnopp", "exact")
     text = cmp_.to_text()
     for c in expected:
         assert c in text
-    if not HAS_EXACT:
-        assert "Exact is not available" in text
 
 
 def test_compare_physics(cmp_):
@@ -52,10 +47,9 @@ def test_compare_physics(cmp_):
         assert abs(_row(cmp_, q)["tanh"]) < 10
     nfev = _row(cmp_, "RHS evaluations")
     assert nfev["tanh"] > nfev["karnopp"]
-    if HAS_EXACT:
-        assert _row(cmp_, "max |vrel| while stuck (creep), primary")["exact"] == 0
-        err = _row(cmp_, "max |y1 - y1_exact| / max |y1_exact|")
-        assert err["exact"] == 0 and 0 < err["karnopp"] < err["tanh"] < 5
+    assert _row(cmp_, "max |vrel| while stuck (creep), primary")["exact"] == 0
+    err = _row(cmp_, "max |y1 - y1_exact| / max |y1_exact|")
+    assert err["exact"] == 0 and 0 < err["karnopp"] < err["tanh"] < 5
 
 
 def test_compare_formats(cmp_):
@@ -118,8 +112,9 @@ def test_reproduce_reduced_grid(tmp_path):
     assert "stick phases captured" in md and "predictive power" in md
     assert html.count("data:image/png;base64,") == len(FIGURES)
     assert "<table>" in html
-    if HAS_EXACT:
-        assert "error against Exact" in md
+    assert "error against Exact" in md
+    # the report is rendered from Markdown: the paper's title in italics, no literal asterisks
+    assert "<em>Comparative Study of Continuous" in html and "*Comparative" not in html
     study = json.loads((out / "study.json").read_text())
     assert {"comparison", "fig8_summary", "eta_study", "C_study"} <= set(study)
     assert rep.fig8.sizes["omega"] == 6

@@ -9,8 +9,6 @@ copied from this code's own output.
 from __future__ import annotations
 
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,10 +19,8 @@ from stickslip import (
     Regularized, SampledTrack, SolverError, Spring, System, TrackPoint, seed_2dof, simulate,
 )
 from stickslip.integrate import _exact_kernels as EK
-from stickslip.integrate.exact import simulate_exact
 
-sys.path.insert(0, str(Path(__file__).parent))
-import ref_event  # noqa: E402
+from reference import event_2dof as ref_event
 
 SEED_EXC = Harmonic(0.02, 5.0)
 
@@ -446,8 +442,8 @@ def test_larger_structure_expm_vs_numerical():
 def test_grid_options():
     sys_ = seed_2dof()
     fine = simulate(sys_, SEED_EXC, Exact(), t_span=(0.5, 2.5))
-    coarse = simulate(sys_, SEED_EXC, Exact(), t_span=(0.5, 2.5), dt_out=0.1)  # cells < dt_out
-    odd = simulate(sys_, SEED_EXC, Exact(), t_span=(0.5, 2.5005), dt_out=1e-3)
+    coarse = simulate(sys_, SEED_EXC, Exact(dt_out=0.1), t_span=(0.5, 2.5))  # cells < dt_out
+    odd = simulate(sys_, SEED_EXC, Exact(dt_out=1e-3), t_span=(0.5, 2.5005))
     gf, gc = grid_rows(fine), grid_rows(coarse)
     assert coarse.t[gc].size == 21 and odd.t[-1] == 2.5005
     sel = np.isin(np.round(fine.t[gf], 9), np.round(coarse.t[gc], 9))
@@ -470,11 +466,11 @@ def test_expm_needs_a_harmonic_input():
 
 def test_max_events_raises_with_partial_result():
     with pytest.raises(SolverError, match="max_events") as err:
-        simulate(seed_2dof(), SEED_EXC, Exact(), t_span=10.0, max_events=5)
+        simulate(seed_2dof(), SEED_EXC, Exact(max_events=5), t_span=10.0)
     assert err.value.status == "max_events"
     part = err.value.result
     assert part.events.size == 5 and part.t[-1] < 10.0
-    res = simulate(seed_2dof(), SEED_EXC, Exact(), t_span=10.0, max_events=5,
+    res = simulate(seed_2dof(), SEED_EXC, Exact(max_events=5), t_span=10.0,
                    raise_on_failure=False)
     assert res.stats.status == "max_events" and not res.stats.success
 
@@ -490,15 +486,11 @@ def test_chattering_detector():
     # box problem has a unique solution); the detector is exercised with a tight window: more
     # than 2 mode selections in a row, each within 0.2 s of the previous, count as Zeno here
     with pytest.raises(SolverError, match="Zeno") as err:
-        simulate_exact(seed_2dof(), SEED_EXC, Exact(), t0=0.0, t1=10.0, y0=np.zeros(4),
-                       dt_out=1e-3, rtol=1e-8, atol=1e-6, max_events=10**6, max_steps=10**7,
-                       raise_on_failure=True, max_chatter=2, chatter_window=0.05)
+        simulate(seed_2dof(), SEED_EXC, Exact(max_chatter=2, chatter_window=0.05), t_span=10.0)
     assert err.value.status == "chattering"
     assert err.value.result is not None and err.value.result.t[-1] < 10.0
     with pytest.raises(ModelError, match="`max_chatter`"):
-        simulate_exact(seed_2dof(), SEED_EXC, Exact(), t0=0.0, t1=1.0, y0=np.zeros(4),
-                       dt_out=1e-3, rtol=1e-8, atol=1e-6, max_events=10, max_steps=10,
-                       raise_on_failure=True, max_chatter=0)
+        Exact(max_chatter=0)
 
 
 def test_seed_does_not_chatter(seed_exact):

@@ -7,7 +7,7 @@ the global error either one makes against a converged (Radau, rtol 1e-11) soluti
 
 import numpy as np
 import pytest
-from ref_scipy_rk import make_tanh_rhs, solve_seed
+from reference.scipy_rk import make_tanh_rhs, solve_seed
 from scipy.integrate import solve_ivp
 
 from stickslip import Regularized, simulate

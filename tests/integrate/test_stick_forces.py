@@ -1,15 +1,14 @@
 """The seed's two friction treatments: force limits, Newton in the stick band, the box problem,
-the four stick/slip situations of the seed's Fig. 2, the locked case, and where the printed
-Eq. (8)-(10) differ from the consistent stick forces."""
+the four stick/slip situations of the seed's Fig. 2 and the locked case (where the seed's printed
+Eq. (8)-(10) differ: tests/seed/test_equations.py)."""
 
 import numpy as np
 import pytest
-from ref_scipy_rk import karnopp_forces
+from reference.scipy_rk import karnopp_forces
 from scipy.optimize import lsq_linear
 
 from stickslip import Harmonic, Karnopp, Regularized, simulate
-from stickslip.friction import seed_printed_stick_forces
-from stickslip.integrate._kernels import box_solve
+from stickslip.integrate._box import box_solve
 
 
 @pytest.fixture(scope="module")
@@ -92,36 +91,6 @@ def test_box_solver_against_bounded_least_squares(m):
         ref = lsq_linear(R, np.linalg.solve(R.T, c), bounds=(-lim, lim), method="bvls",
                          tol=1e-14)
         assert np.allclose(fb[2], ref.x, atol=1e-9 * (1 + np.abs(ref.x).max())), trial
-
-
-def test_printed_equations_violate_newton(karnopp_run, seed):
-    """Seed Eq. (9): secondary stuck, primary slipping. The printed stick force assumes the
-    carbody moves with the track; the consistent one moves bogie and carbody together."""
-    res = karnopp_run
-    sel = np.flatnonzero((res.mode[:, 0] != 0) & (res.mode[:, 1] == 0)
-                         & (np.abs(res.Ff[:, 1]) < 4900.0))
-    assert sel.size > 20
-    bad = 0
-    for k in sel:
-        t = res.t[k]
-        x, xd, xdd = (f(t) for f in (res.excitation.displacement, res.excitation.velocity,
-                                     res.excitation.acceleration))
-        printed = seed_printed_stick_forces(seed, res.q[k], res.v[k], x, xd, xdd, 1e-6)
-        fel1 = 2.5e6 * (res.q[k, 0] - x)
-        fel2 = 2.5e6 * (res.q[k, 1] - res.q[k, 0])
-
-        def gdot2(F):
-            a1 = (-fel1 - F[0] + fel2 + F[1]) / 3000.0
-            a2 = (-fel2 - F[1]) / 10000.0
-            return a2 - a1
-
-        assert abs(gdot2(res.Ff[k])) < 1e-9
-        if abs(gdot2(printed)) > 1e-3:
-            bad += 1
-        # the consistent force: bogie and carbody move together
-        acc = -(fel1 + res.Ff[k, 0]) / 13000.0
-        assert np.isclose(res.Ff[k, 1], -fel2 - 10000.0 * acc, rtol=1e-9, atol=1e-6)
-    assert bad > 0.9 * sel.size
 
 
 def test_locked_case_moves_with_track(seed):

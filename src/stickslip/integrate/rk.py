@@ -1,0 +1,82 @@
+"""Driver of the Runge-Kutta family (`Regularized`, `Karnopp`): arrays in, `RunOutput` out.
+
+The compiled kernels are in ``_rk.py``; this module picks the treatment's specialization,
+loads it once per process (`_warm.once`), times the compiled solve and evaluates the rows
+(forces, modes) outside the timed region.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from ..excitation import kernel_input
+from ..result import RunOutput
+from ..treatments import Karnopp, Regularized
+from . import _rk
+from ._warm import once
+from .tableau import TABLEAUS
+
+#: treatment class -> (solver, rows, works): the compiled specializations
+_KERNELS = {
+    Regularized: (_rk.rk_solve_regularized, _rk.evaluate_rows_regularized,
+                  _rk.work_integrals_regularized),
+    Karnopp: (_rk.rk_solve_karnopp, _rk.evaluate_rows_karnopp, _rk.work_integrals_karnopp),
+}
+
+
+def _parameters(treatment) -> np.ndarray:
+    if isinstance(treatment, Regularized):
+        return np.array([treatment.C, treatment.stick_level])
+    return np.array([treatment.eta, 0.0])
+
+
+def solve(system, excitation, treatment, s) -> RunOutput:
+    """Integrate with the explicit RK pair ``s.integrator`` (``s``: `simulate`'s checked
+    settings)."""
+    try:
+        solver, evaluate, works = _KERNELS[type(treatment)]
+    except KeyError:
+        raise TypeError(f"no Runge-Kutta kernel for {type(treatment).__name__}") from None
+    tab = TABLEAUS[s.integrator]
+    km = system.kernel_model()
+    exc = kernel_input(excitation, system.input_delays)
+    tpar = _parameters(treatment)
+    n = system.n_dof
+    A, B, C, E = (np.array(x) for x in (tab.a, tab.b, tab.c, tab.e))
+    # tuples whose lengths are the sizes: the kernel is specialized (compiled, cached) per
+    # structure, with n, m, r and the number of stages as compile-time constants
+    dims = ((0,) * n, (0,) * system.n_friction, (0,) * system.n_inputs, (0,) * tab.n_stages)
+    args = (dims, km, exc, tpar, A, B, C, E, tab.error_order)
+    once((solver, tuple(len(d) for d in dims)),
+         lambda: solver(*args, 0.0, 1e-9, s.y0, 1e-3, 1e-6, 0.0, math.inf, 1, False))
+    tic = time.perf_counter()
+    run = solver(*args, s.t0, s.t1, s.y0, s.rtol, s.atol, s.first_step or 0.0, s.max_step,
+                 s.max_steps, s.record)
+    wall = time.perf_counter() - tic
+    ts, ys = run.ts, run.ys
+    hs = np.full(ts.size, np.nan)  # h = t_new - t exactly, so the differences are the steps
+    if s.record:
+        hs[1:] = np.diff(ts)
+    rows = evaluate(km, exc, tpar, ts, ys)
+    return RunOutput(
+        t=ts, y=ys, a=rows.acc, u=rows.u, du=rows.du, vrel=rows.vrel, Ff=rows.Ff,
+        mode=_modes(treatment, rows.vrel, rows.Ff, system.f_kinetic), h=hs,
+        work=lambda: works(km, exc, tpar, A, B, C, ts, ys, hs),
+        n_steps=run.n_steps, n_rejected=run.n_rejected, nfev=run.nfev, wall_time_s=wall,
+        status=run.status, integrator=s.integrator, t_stop=float(ts[-1]),
+        settings={"rtol": s.rtol, "atol": s.atol, "record": s.record},
+        detail=f"{run.n_steps} steps",
+    )
+
+
+def _modes(treatment, vrel, Ff, f_kinetic) -> np.ndarray:
+    """0 stick, ±1 slip. Karnopp: inside the band; tanh: ``|Ff| < stick_level FslipMax``."""
+    sgn = np.where(vrel > 0, 1, -1).astype(np.int8)
+    if isinstance(treatment, Karnopp):
+        stuck = np.abs(vrel) < treatment.eta
+    else:
+        stuck = np.abs(Ff) < treatment.stick_level * f_kinetic
+    return np.where(stuck, 0, sgn).astype(np.int8)

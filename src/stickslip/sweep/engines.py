@@ -1,0 +1,244 @@
+"""Where a sweep runs: local processes (`Processes`) or a Dask cluster (`Dask`).
+
+Points go in small batches (amortizing the per-task overhead), the treatments of one grid point
+kept together in one batch so that they are timed under the same machine conditions. Worker
+processes die with their parent; SIGTERM stops a pool cleanly (workers killed, the journal
+intact) and then takes its usual effect.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+import signal
+import sys
+import threading
+from collections.abc import Iterator
+from dataclasses import dataclass
+from typing import Any
+
+from ..errors import ModelError
+from .point import build_excitation, build_system, run_batch
+
+
+@dataclass(frozen=True, slots=True)
+class Processes:
+    """Run the sweep in local worker processes.
+
+    Parameters
+    ----------
+    workers : int or None
+        Number of worker processes; ``None`` (default): one per core (``os.cpu_count()``);
+        ``1``: in this process, no pool (the lowest overhead, and the most faithful timings on a
+        busy machine).
+    """
+
+    workers: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.workers is not None and (
+            isinstance(self.workers, bool) or not isinstance(self.workers, int) or self.workers < 1
+        ):
+            raise ModelError(
+                f"`workers` ({self.workers!r}) must be a positive integer or None (all cores)."
+            )
+
+    @property
+    def n_workers(self) -> int:
+        return self.workers or os.cpu_count() or 1
+
+    def describe(self) -> str:
+        n = self.n_workers
+        return "in-process" if n == 1 else f"{n} local processes"
+
+
+@dataclass(frozen=True, slots=True)
+class Dask:
+    """Run the sweep on a Dask distributed cluster.
+
+    Parameters
+    ----------
+    address : str or distributed.Client or None
+        Scheduler address (``"tcp://host:8786"``) of an existing cluster, or a connected
+        ``Client``. ``None``: start a ``LocalCluster`` with ``n_workers`` workers.
+    n_workers : int or None
+        Workers of the `LocalCluster` started when ``address`` is None (default: one per core).
+    processes : bool
+        `LocalCluster` workers are processes (default) or threads of this process (quick to
+        start; the compiled kernels hold the GIL, so threads run one at a time).
+    """
+
+    address: Any = None
+    n_workers: int | None = None
+    processes: bool = True
+
+    def __post_init__(self) -> None:
+        if self.n_workers is not None and (
+            isinstance(self.n_workers, bool) or not isinstance(self.n_workers, int)
+            or self.n_workers < 1
+        ):
+            raise ModelError(f"`n_workers` ({self.n_workers!r}) must be a positive integer.")
+        if self.address is not None and self.n_workers is not None:
+            raise ModelError(
+                "`address` and `n_workers` of Dask exclude each other: connect to an existing "
+                "cluster, or start a LocalCluster with n_workers workers."
+            )
+
+    def describe(self) -> str:
+        if self.address is None:
+            kind = "processes" if self.processes else "threads"
+            return f"Dask LocalCluster ({self.n_workers or os.cpu_count()} {kind})"
+        return f"Dask cluster at {getattr(self.address, 'scheduler', self.address)}"
+
+
+Engine = Processes | Dask
+
+
+
+
+def warm_up(plan) -> None:
+    """Load the compiled kernels once (numba's on-disk cache) before timing anything, and
+    before forking workers, so that they inherit them: a tiny run of the first point of every
+    treatment."""
+    from ..simulate import simulate
+    from ..treatments import make_treatment
+
+    done = set()
+    for key in plan.order:
+        cfg = plan.configs[key]
+        if cfg["treatment"] in done:
+            continue
+        done.add(cfg["treatment"])
+        with contextlib.suppress(Exception):
+            system = build_system(plan.system, cfg["system_params"], cfg["system"])
+            exc = build_excitation(plan.excitation, cfg["excitation_params"],
+                                   cfg["excitation"])
+            tr = make_treatment(cfg["treatment"], cfg["treatment_params"])
+            simulate(system, exc, tr, t_span=1e-3, raise_on_failure=False, record=False,
+                     integrator=cfg["solver"]["integrator"])
+
+
+def _worker_init() -> None:
+    """Worker processes die with their parent (Linux), so that a killed sweep leaves no
+    orphans computing points nobody will collect."""
+    if sys.platform.startswith("linux"):
+        with contextlib.suppress(Exception):
+            import ctypes
+
+            ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the parent's handler (inherited by fork)
+
+
+def batch_size_for(batch_size, n_todo, engine, n_treatments) -> int:
+    if batch_size is not None:
+        if isinstance(batch_size, bool) or not isinstance(batch_size, int) or batch_size < 1:
+            raise ModelError(f"`batch_size` ({batch_size!r}) must be a positive integer.")
+        return batch_size
+    workers = engine.n_workers if isinstance(engine, Processes) else (engine.n_workers or 8)
+    # ~16 tasks per worker for load balance, at most 16 points (a fraction of a second) each,
+    # so that a killed run loses little; whole groups of treatments stay together
+    bs = max(1, min(16, math.ceil(n_todo / (16 * max(workers, 1)))))
+    return max(n_treatments, (bs // n_treatments) * n_treatments)
+
+
+def execute(engine, plan, batches) -> Iterator[list]:
+    """Run ``batches`` of ``(key, config)`` on ``engine``; yield each batch's results as it
+    finishes (in completion order)."""
+    factories = (plan.system, plan.excitation)
+    if isinstance(engine, Dask):
+        yield from _execute_dask(engine, factories, batches)
+        return
+    if engine.n_workers == 1 or len(batches) == 1:
+        warm_up(plan)
+        for b in batches:
+            yield run_batch(*factories, b)
+        return
+    import multiprocessing as mp
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    method = "fork" if sys.platform.startswith("linux") else "spawn"
+    if method == "fork":
+        warm_up(plan)  # the forked workers inherit the loaded kernels
+    ex = ProcessPoolExecutor(max_workers=min(engine.n_workers, len(batches)),
+                             mp_context=mp.get_context(method), initializer=_worker_init)
+    with _terminate_on_signal(ex):
+        try:
+            pending = {ex.submit(run_batch, *factories, b) for b in batches}
+            while pending:
+                finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for f in finished:
+                    yield f.result()
+        except BaseException:  # interrupted (Ctrl-C, SIGTERM, closed early): stop at once
+            _shutdown_now(ex)
+            raise
+        ex.shutdown(wait=True)
+
+
+def _shutdown_now(ex) -> None:
+    """Stop a pool at once: cancel what has not started and kill running workers."""
+    # private, but the only handle; None once the pool has shut down
+    procs = list((getattr(ex, "_processes", None) or {}).values())
+    ex.shutdown(wait=False, cancel_futures=True)
+    for p in procs:
+        if p.is_alive():
+            p.terminate()
+    for p in procs:
+        p.join(timeout=5)
+
+
+@contextlib.contextmanager
+def _terminate_on_signal(ex):
+    """Turn SIGTERM into a clean stop (workers killed, journal intact), then let the signal
+    take its usual effect."""
+    if (threading.current_thread() is not threading.main_thread()
+            or signal.getsignal(signal.SIGTERM) not in (signal.SIG_DFL, None)):
+        yield  # not ours to handle: someone else owns SIGTERM
+        return
+    received = []
+
+    def handler(signum, frame):
+        received.append(signum)
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+        if received:
+            _shutdown_now(ex)
+            os.kill(os.getpid(), signal.SIGTERM)
+
+
+def _execute_dask(engine: Dask, factories, batches) -> Iterator[list]:
+    import logging
+
+    from distributed import Client, LocalCluster, as_completed
+
+    cluster = None
+    if isinstance(engine.address, Client):
+        client, own = engine.address, False
+    elif engine.address is not None:
+        client, own = Client(engine.address), True
+    else:
+        cluster = LocalCluster(n_workers=engine.n_workers or os.cpu_count() or 1,
+                               threads_per_worker=1, processes=engine.processes,
+                               dashboard_address=None, silence_logs=logging.ERROR)
+        client, own = Client(cluster), True
+    try:
+        n = len(batches)
+        futures = client.map(run_batch, [factories[0]] * n, [factories[1]] * n, batches,
+                             pure=False)
+        for fut in as_completed(futures):
+            yield fut.result()
+            fut.release()
+    finally:
+        if own:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+

@@ -1,0 +1,1 @@
+"""Independent references for the tests (nothing imported from stickslip)."""

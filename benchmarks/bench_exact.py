@@ -12,10 +12,10 @@ Rows (wall time = median of warm repeats; numba kernels are compiled/loaded befo
 * ``Exact("numerical")`` -- the same mode logic on the compiled DOP853 (rtol 1e-10).
 * compiled Karnopp (eta = 1e-6): RK23 at the seed's tolerances (RelTol 1e-8, AbsTol 1e-6, as
   MATLAB ode23), and RK45 at rtol 1e-10.
-* scipy ``solve_ivp`` Karnopp RK23 with a plain Python right-hand side -- what the seed did in
-  MATLAB, now in Python (``tests/ref_scipy_rk.py``).
+* scipy ``solve_ivp`` Karnopp RK23 with a lean plain-Python right-hand side -- what the seed
+  did in MATLAB, now in Python, as a competent user would write it (``benchmarks/peers.py``).
 * scipy DOP853 with terminal events, rtol 1e-12 -- the independent exact reference
-  (``tests/ref_event.py``, hand-written mode logic).
+  (``tests/reference/event_2dof.py``, hand-written mode logic).
 * Siconos Moreau-Jean time stepping (MoreauJeanOSI + Relay) at a few step sizes, if Debian's
   ``python3-siconos`` is installed (``apt-get install python3-siconos``; it runs under
   ``/usr/bin/python3``, see ``benchmarks/SICONOS.md``); skipped with a note otherwise.
@@ -43,7 +43,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 
-import ref_event  # noqa: E402
+from reference import event_2dof as ref_event  # noqa: E402
+
+import peers  # noqa: E402
 
 from stickslip import Exact, Harmonic, Karnopp, seed_2dof, simulate  # noqa: E402
 from _timing import median_time  # noqa: E402  (benchmarks/ is on sys.path for a script)
@@ -117,7 +119,7 @@ def main(argv=None) -> int:
     notes: list[str] = []
 
     # ---- the converged solution and its own check against the independent reference
-    fine = simulate(sysm, EXC, Exact(), t_span=T_END, dt_out=1e-4)
+    fine = simulate(sysm, EXC, Exact(dt_out=1e-4), t_span=T_END)
     interp = ExactInterpolant(fine)
     t_ref, (grid, Y, M, events) = median_time(
         lambda: ref_event.solve(ref_event.TwoDof(A, OMEGA), t_end=T_END), rep_slow)
@@ -166,15 +168,10 @@ def main(argv=None) -> int:
                      f"{r.stats.n_steps} steps, {r.stats.nfev} f-evals"))
 
     # ---- scipy peers
-    try:
-        from ref_scipy_rk import solve_seed
-
-        t_sp, sol = median_time(lambda: solve_seed("karnopp", A=A, omega=OMEGA, t_end=T_END,
-                                                   eta=1e-6), rep_slow)
-        rows.append(("scipy solve_ivp Karnopp(1e-6) RK23 rtol 1e-8 (Python RHS)", t_sp,
-                     err(interp, sol.t, sol.y[:2].T), f"{sol.t.size - 1} steps, {sol.nfev} f-evals"))
-    except ImportError:
-        notes.append("scipy Karnopp peer: tests/ref_scipy_rk.py not found, skipped")
+    t_sp, sol = median_time(lambda: peers.solve("karnopp", A=A, w=OMEGA, t_end=T_END),
+                            rep_slow)
+    rows.append(("scipy solve_ivp Karnopp(1e-6) RK23 rtol 1e-8 (lean Python RHS)", t_sp,
+                 err(interp, sol.t, sol.y[:2].T), f"{sol.t.size - 1} steps, {sol.nfev} f-evals"))
     rows.append(("scipy solve_ivp DOP853 + events rtol 1e-12 (reference)", t_ref,
                  err(interp, grid, Y[:, :2]), f"{len(events)} events"))
 

@@ -7,9 +7,12 @@
    fresh process (interpreter start, imports, kernel loading, pool, journal, netCDF): with
    ``--no-record`` (counters and wall times: what Fig. 8 needs) and with every metric.
    Target: <= 30 s on a 2-core machine.
-2. A sample of the same sweep's points through ``scipy.integrate.solve_ivp(method="RK23")`` with a
-   plain-Python numpy right-hand side -- what a Python user would write: the tanh law, and the
-   Karnopp switch model with the consistent stick forces (the box problem, by enumeration) --
+   The floor is the sum of the points' compiled-solve wall times divided by the workers: the
+   sweep's overhead above it (start-up, imports, kernel loading, pool, journal, dataset) is
+   printed; target <= 10 % of the floor.
+2. A sample of the same sweep's points through ``scipy.integrate.solve_ivp(method="RK23")`` with
+   the lean plain-Python right-hand sides of ``benchmarks/peers.py`` -- what a competent Python
+   user would write: the tanh law, and the Karnopp switch model with the consistent stick forces --
    extrapolated to the full sweep two ways: (a) each treatment's median scipy seconds per RHS
    evaluation times the sweep's total RHS evaluations of that treatment (scipy's RK23 and
    stickslip's take the same steps: same tableau, same step control); (b) the sample's mean time
@@ -22,7 +25,6 @@ Prints one table with medians and ratios.
 from __future__ import annotations
 
 import argparse
-import itertools
 import os
 import subprocess
 import sys
@@ -31,72 +33,15 @@ import time
 from pathlib import Path
 
 import numpy as np
-from scipy.integrate import solve_ivp
+
+import peers  # benchmarks/ is on sys.path for a script
 
 HERE = Path(__file__).resolve().parent
 STICKSLIP = [sys.executable, "-m", "stickslip"]
 
-# Table 1 of the seed, written out as a user would
-M1, M2, K1, K2, FS1, FS2 = 3000.0, 10000.0, 2.5e6, 2.5e6, 5000.0, 5000.0
-FS = np.array([FS1, FS2])
-G = np.array([[1 / M1, -1 / M1], [-1 / M1, 1 / M1 + 1 / M2]])  # Delassus W^T M^-1 W
-
-
-def rhs_tanh(A, w, C=9000.0):
-    def f(t, y):
-        y1, y2, v1, v2 = y
-        x, xd = A * np.sin(w * t), A * w * np.cos(w * t)
-        fel1, fel2 = K1 * (y1 - x), K2 * (y2 - y1)
-        ff1, ff2 = FS1 * np.tanh(C * (v1 - xd)), FS2 * np.tanh(C * (v2 - v1))
-        return np.array([v1, v2, (-fel1 - ff1 + fel2 + ff2) / M1, (-fel2 - ff2) / M2])
-    return f
-
-
-def karnopp_forces(vrel, c0, eta):
-    """Consistent Karnopp forces: slip ``FsMax sign(vrel)`` outside the band; inside, the box
-    problem ``a_S = c_S - G_SS F_S``, ``|F_j| < FsMax and a_j = 0`` or ``F_j = +-FsMax and
-    +-a_j >= 0``, solved by enumerating free/+/- for every stuck element."""
-    stuck = np.abs(vrel) < eta
-    F = FS * np.sign(vrel)
-    S = np.flatnonzero(stuck)
-    if S.size == 0:
-        return F
-    N = np.flatnonzero(~stuck)
-    c = c0[S] - G[np.ix_(S, N)] @ F[N]
-    for pattern in itertools.product((0, 1, -1), repeat=S.size):
-        pat = np.array(pattern)
-        fr = pat == 0
-        FSs = np.where(fr, 0.0, pat * FS[S])
-        if fr.any():
-            Gff = G[np.ix_(S[fr], S[fr])]
-            rhs = c[fr] - G[np.ix_(S[fr], S[~fr])] @ FSs[~fr]
-            FSs[fr] = np.linalg.solve(Gff, rhs)
-            if np.any(np.abs(FSs[fr]) > FS[S][fr]):
-                continue
-        a = c - G[np.ix_(S, S)] @ FSs
-        if np.all(pat[~fr] * a[~fr] >= -1e-12):
-            F[S] = FSs
-            return F
-    raise RuntimeError("box problem without solution")
-
-
-def rhs_karnopp(A, w, eta=1e-6):
-    def f(t, y):
-        y1, y2, v1, v2 = y
-        x, xd, xdd = A * np.sin(w * t), A * w * np.cos(w * t), -A * w * w * np.sin(w * t)
-        fel1, fel2 = K1 * (y1 - x), K2 * (y2 - y1)
-        a1, a2 = (-fel1 + fel2) / M1, -fel2 / M2  # friction-free accelerations
-        vrel = np.array([v1 - xd, v2 - v1])
-        c0 = np.array([a1 - xdd, a2 - a1])  # friction-free relative accelerations
-        ff1, ff2 = karnopp_forces(vrel, c0, eta)
-        return np.array([v1, v2, (-fel1 - ff1 + fel2 + ff2) / M1, (-fel2 - ff2) / M2])
-    return f
-
-
 def scipy_point(treatment, A, w, t_end=10.0):
-    f = (rhs_tanh if treatment == "tanh" else rhs_karnopp)(A, w)
     tic = time.perf_counter()
-    sol = solve_ivp(f, (0.0, t_end), np.zeros(4), method="RK23", rtol=1e-8, atol=1e-6)
+    sol = peers.solve(treatment, A, w, t_end)
     return time.perf_counter() - tic, sol.nfev, sol.status
 
 
@@ -138,7 +83,12 @@ def main() -> None:
     print(line, file=sys.stderr)
     rows.append(("stickslip sweep, all metrics (end to end)", n_points, el, ""))
     solve_sum = float(ds.wall_time_s.sum())
+    workers = args.workers or os.cpu_count() or 1
+    floor = solve_sum / workers
     rows.append(("  sum of compiled-solve wall times (no-record run)", n_points, solve_sum, ""))
+    rows.append((f"  floor: that sum / {workers} workers", n_points, floor,
+                 f"overhead of the sweep above it: {(rows[0][2] / floor - 1) * 100:.0f} % "
+                 "(target <= 10 %)"))
 
     # scipy sample: spread over cheap and costly points, both treatments at each (A, omega)
     picks = [(0.002, 1.0), (0.02, 5.0), (0.002, 20.0), (0.02, 100.0), (0.02, 1.0),

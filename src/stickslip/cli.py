@@ -7,15 +7,38 @@ outputs are written atomically (no partial file is ever left behind).
 from __future__ import annotations
 
 import json
+import os
 import sys
 
 import click
 
 from .errors import ModelError, SolverError
-from .treatments import TREATMENTS
+from .treatments import TREATMENTS, parameters
 
 EXIT_BAD_INPUT = 2
 EXIT_SOLVER_FAILED = 3
+
+
+def _flag(name: str) -> str:
+    return "--" + name.replace("_", "-")
+
+
+def _treatment_option(treatment: str, name: str):
+    """A command-line option for one treatment parameter, declared from the registry (its
+    default, unit and meaning)."""
+    p = next(x for x in parameters(treatment) if x.name == name)
+    short = TREATMENTS[treatment].short
+    return click.option(_flag(name), name, type=type(p.default), default=p.default,
+                        show_default=True, help=f"{short}: {p.doc} ({p.unit}).")
+
+
+def _meaning(flag: str) -> str:
+    """What a flag is, for its error message: the registry's words for a treatment parameter."""
+    for cls in TREATMENTS.values():
+        for p in parameters(cls):
+            if _flag(p.name) == flag:
+                return f"the {p.doc} in {p.unit}"
+    return _MEANING.get(flag, "a setting of this command")
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -33,12 +56,11 @@ def cli() -> None:
 @click.option("--t-end", required=True, type=float, help="End time in s (start at 0, from rest).")
 @click.option("--rtol", default=1e-8, show_default=True, type=float, help="Relative tolerance (seed: RelTol 1e-8).")
 @click.option("--atol", default=1e-6, show_default=True, type=float, help="Absolute tolerance (MATLAB's default).")
-@click.option("--eta", default=1e-6, show_default=True, type=float, help="Karnopp stick band half-width in m/s.")
-@click.option("--C", "C", default=9000.0, show_default=True, type=float, help="tanh steepness in s/m.")
+@_treatment_option("karnopp", "eta")
+@_treatment_option("tanh", "C")
 @click.option("--integrator", default="rk23", show_default=True, type=click.Choice(["rk23", "rk45"]),
               help="Bogacki-Shampine 3(2) (ode23) or Dormand-Prince 5(4) (ode45).")
-@click.option("--dt-out", default=1e-3, show_default=True, type=float,
-              help="Output grid of the exact treatment in s (events are added).")
+@_treatment_option("exact", "dt_out")
 @click.option("--max-steps", default=10_000_000, show_default=True, type=int, help="Step limit.")
 @click.option("--m1", default=3000.0, show_default=True, type=float, help="Bogie mass in kg.")
 @click.option("--m2", default=10000.0, show_default=True, type=float, help="Half carbody mass in kg.")
@@ -69,9 +91,8 @@ def simulate(treatment, amplitude, omega, t_end, rtol, atol, eta, C, integrator,
         ("--omega", omega, "the track angular frequency in rad/s"),
         ("--t-end", t_end, "the end time in s"),
         ("--rtol", rtol, "the relative tolerance"), ("--atol", atol, "the absolute tolerance"),
-        ("--eta", eta, "the half-width of the Karnopp stick band in m/s"),
-        ("--C", C, "the steepness of the tanh friction law in s/m"),
-        ("--dt-out", dt_out, "the output interval of the exact treatment in s"),
+        ("--eta", eta, _meaning("--eta")), ("--C", C, _meaning("--C")),
+        ("--dt-out", dt_out, _meaning("--dt-out")),
         ("--m1", m1, "the bogie mass in kg"), ("--m2", m2, "the half carbody mass in kg"),
         ("--k1", k1, "the primary stiffness in N/m"), ("--k2", k2, "the secondary stiffness in N/m"),
         ("--fs-max1", fs_max1, "the primary friction limit in N"),
@@ -150,8 +171,6 @@ _MEANING = {
     "--omega-max": "the highest angular frequency in rad/s",
     "--omega": "the track angular frequency in rad/s", "--t-end": "the end time in s",
     "--rtol": "the relative tolerance", "--atol": "the absolute tolerance",
-    "--eta": "the half-width of the Karnopp stick band in m/s",
-    "--C": "the steepness of the tanh friction law in s/m",
     "--rtol-factor": "the factor by which rtol is loosened and tightened",
 }
 
@@ -161,7 +180,7 @@ def _check_flags(positive=(), counts=(), finite=()) -> None:
     from .errors import check_finite, check_positive
 
     for flag, val in positive:
-        check_positive(flag, val, _MEANING.get(flag, "a setting of this command"))
+        check_positive(flag, val, _meaning(flag))
     for flag, val in counts:
         if val is not None and val < 1:
             raise ModelError(f"`{flag}` ({val}) must be a positive integer.")
@@ -226,10 +245,8 @@ def _with_engine_options(f):
 @click.option("--atol", type=float, default=1e-6, show_default=True, help="Absolute tolerance.")
 @click.option("--integrator", type=click.Choice(["rk23", "rk45"]), default="rk23",
               show_default=True, help="Runge-Kutta pair of the tanh and Karnopp runs.")
-@click.option("--eta", type=float, default=1e-6, show_default=True,
-              help="Karnopp stick band half-width in m/s.")
-@click.option("--C", "C", type=float, default=9000.0, show_default=True,
-              help="tanh steepness in s/m.")
+@_treatment_option("karnopp", "eta")
+@_treatment_option("tanh", "C")
 @click.option("--max-steps", type=int, default=10_000_000, show_default=True,
               help="Step limit per run (a point that hits it is recorded as 'max_steps').")
 @click.option("--param", "params", type=_Param(), multiple=True,
@@ -307,10 +324,8 @@ def _sweep_line(ds, out) -> str:
 @click.option("--treatments", default="tanh,karnopp,exact", show_default=True,
               help="Comma-separated: tanh, karnopp, exact (exact is skipped, with a note, "
                    "where not available).")
-@click.option("--eta", type=float, default=1e-6, show_default=True,
-              help="Karnopp stick band half-width in m/s.")
-@click.option("--C", "C", type=float, default=9000.0, show_default=True,
-              help="tanh steepness in s/m.")
+@_treatment_option("karnopp", "eta")
+@_treatment_option("tanh", "C")
 @click.option("--rtol", type=float, default=1e-8, show_default=True, help="Relative tolerance.")
 @click.option("--atol", type=float, default=1e-6, show_default=True, help="Absolute tolerance.")
 @click.option("--integrator", type=click.Choice(["rk23", "rk45"]), default="rk23",
@@ -390,6 +405,20 @@ def main(argv: list[str] | None = None) -> None:
     except OSError as exc:
         click.echo(f"stickslip: error: {exc.strerror or exc}: {exc.filename or ''}", err=True)
         sys.exit(EXIT_BAD_INPUT)
+
+
+def entry() -> None:
+    """The ``stickslip`` console script: `main`, then a fast exit. Every output file is
+    written and closed by then; skipping the interpreter's teardown of numba, LLVM, xarray and
+    HDF5 saves ~0.25 s per command (measured), a tenth of a short run."""
+    code = 0
+    try:
+        main()
+    except SystemExit as exc:
+        code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
 
 
 def _cmd(argv) -> str:

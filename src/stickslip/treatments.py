@@ -23,14 +23,13 @@ the study and the plots read this registry; an unknown name is an error.
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any, ClassVar
 
 import numpy as np
 
-from .errors import ModelError, check_count, check_positive
+from .errors import ModelError, check_count, check_finite, check_positive
 
 
 def _param(default, unit: str, doc: str, **kw):
@@ -78,7 +77,7 @@ class Regularized:
     def __post_init__(self) -> None:
         object.__setattr__(self, "C", check_positive(
             "C", self.C, "the steepness of the tanh friction law in s/m"))
-        s = _number("stick_level", self.stick_level, "the stick level")
+        s = check_finite("stick_level", self.stick_level, "the stick level")
         if not 0.0 < s < 1.0:
             raise ModelError(
                 f"`stick_level` ({self.stick_level!r}) must be in (0, 1): it is the fraction of "
@@ -231,15 +230,3 @@ def all_parameter_names() -> tuple[str, ...]:
         for p in parameters(cls):
             seen.setdefault(p.name)
     return tuple(seen)
-
-
-def _number(name, value, meaning) -> float:
-    if isinstance(value, bool):
-        raise ModelError(f"`{name}` ({value!r}) must be a number: it is {meaning}.")
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ModelError(f"`{name}` ({value!r}) must be a number: it is {meaning}.") from None
-    if not math.isfinite(x):
-        raise ModelError(f"`{name}` ({value!r}) must be finite: it is {meaning}.")
-    return x

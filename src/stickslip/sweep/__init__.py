@@ -17,6 +17,7 @@ from __future__ import annotations
 import contextlib
 import os
 import sys
+import threading
 import time
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -25,7 +26,7 @@ from typing import Any
 from ..errors import ModelError
 from ..excitation import Harmonic
 from ..model.presets import seed_2dof
-from .dataset import assemble, check_out, open_sweep, write_dataset
+from .dataset import assemble, check_out, netcdf_engine, open_sweep, write_dataset
 from .engines import Dask, Engine, Processes, batch_size_for, execute
 from .journal import Journal, read_journal
 from .plan import SOLVER_SETTINGS, make_plan, omega_grid
@@ -166,6 +167,7 @@ def sweep(
         bs = batch_size_for(batch_size, len(todo), engine, len(plan.treatments))
         batches = [todo[i:i + bs] for i in range(0, len(todo), bs)]
         runs = execute(engine, plan, batches)
+        preload = None
         with contextlib.closing(runs), Journal(jpath) as jr, \
                 _progress(len(todo), progress) as bar:
             for results in runs:
@@ -173,6 +175,12 @@ def sweep(
                     done[key] = res
                 jr.append(results, plan.configs)
                 bar.update(len(results))
+                if preload is None:  # the workers run by now: no fork after this import
+                    preload = threading.Thread(target=_import_io, args=(out_path,),
+                                               daemon=True)
+                    preload.start()
+        if preload is not None:
+            preload.join()
     elapsed = time.perf_counter() - tic
 
     ds = assemble(plan, done, first, __version__)
@@ -183,6 +191,20 @@ def sweep(
     if out_path is not None:
         write_dataset(ds, out_path)
     return ds
+
+
+def _import_io(out_path) -> None:
+    """Import xarray and warm the netCDF writer (a one-variable dataset written to memory)
+    while the workers compute, instead of after them (measured: 0.4 s less at the end)."""
+    with contextlib.suppress(Exception):
+        import io
+
+        import numpy as np
+        import xarray as xr
+
+        if out_path is not None and out_path.suffix != ".zarr":
+            ds = xr.Dataset({"x": ("d", np.zeros(1)), "s": ("d", np.array(["a"]))})
+            ds.to_netcdf(io.BytesIO(), engine=netcdf_engine())
 
 
 def _json(d) -> str:

@@ -43,24 +43,26 @@ def assemble(plan: Plan, done: Mapping[str, dict], system, version: str):
     import xarray as xr
 
     shape = plan.shape
-    n_dof, n_el = system.n_dof, system.n_friction
-    arrays: dict[str, np.ndarray] = {k: np.full(shape, np.nan) for k in SCALARS_F}
-    arrays.update({k: np.full(shape, -1, dtype=np.int64) for k in SCALARS_I})
-    arrays.update({k: np.full(shape + (n_el,), np.nan) for k in PER_ELEMENT})
-    arrays.update({k: np.full(shape + (n_dof,), np.nan) for k in PER_DOF})
-    status = np.empty(shape, dtype=object)
-    message = np.empty(shape, dtype=object)
-    for idx in np.ndindex(shape):
-        r = done.get(plan.grid_keys[idx])
-        if r is None:  # not computed (cannot happen after a complete run)
-            status[idx], message[idx] = "missing", ""
-            continue
-        for k in SCALARS_F + SCALARS_I:
-            arrays[k][idx] = r[k]
-        status[idx], message[idx] = r["status"], r["message"]
-        for k in PER_ELEMENT + PER_DOF:
-            if r[k] is not None and len(r[k]) == arrays[k].shape[-1]:
-                arrays[k][idx] = r[k]
+    # the distinct points, then scattered onto the grid (one index per grid cell)
+    keys = list(plan.order)
+    where = {k: i for i, k in enumerate(keys)}
+    index = np.array([where[k] for k in plan.grid_keys.ravel()]).reshape(shape)
+    got = [done.get(k) for k in keys]
+    miss = {"status": "missing", "message": ""}  # not computed (cannot happen after a full run)
+
+    def column(name, fill, per=None):
+        vals = [(r[name] if r is not None and (per is None or (r[name] is not None and
+                 len(r[name]) == per)) else fill) for r in got]
+        return np.asarray(vals)[index]
+
+    arrays = {k: column(k, np.nan).astype(float) for k in SCALARS_F}
+    arrays.update({k: column(k, -1).astype(np.int64) for k in SCALARS_I})
+    arrays.update({k: column(k, [np.nan] * system.n_friction, system.n_friction).astype(float)
+                   for k in PER_ELEMENT})
+    arrays.update({k: column(k, [np.nan] * system.n_dof, system.n_dof).astype(float)
+                   for k in PER_DOF})
+    status = np.asarray([(r or miss)["status"] for r in got], dtype=object)[index]
+    message = np.asarray([(r or miss)["message"] for r in got], dtype=object)[index]
     dims = plan.dims
     coords = {
         "treatment": ("treatment", np.array(plan.treatments, dtype=object),

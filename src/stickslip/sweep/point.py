@@ -22,48 +22,36 @@ SCALARS_I = ("n_steps", "n_rejected", "nfev", "n_events", "n_timed")
 PER_ELEMENT = ("stick_fraction", "max_abs_Ff")
 PER_DOF = ("max_abs_y",)
 
-_SYSTEMS: dict = {}
+_CACHE: dict = {}
 
 
-def build_system(factory, params: dict, qualname: str) -> System:
-    """``factory(**params)``, cached per process (Systems are immutable)."""
-    k = (qualname, json.dumps(params, sort_keys=True))
-    s = _SYSTEMS.get(k)
-    if s is None:
+def _cached(kind: str, factory, params: dict, qualname: str, accept, expected: str):
+    """``factory(**params)``, built once per process (Systems and excitations are immutable);
+    a factory that refuses the parameters or returns the wrong type is a `ModelError`."""
+    k = (kind, qualname, json.dumps(params, sort_keys=True))
+    obj = _CACHE.get(k)
+    if obj is None:
         try:
-            s = factory(**params)
+            obj = factory(**params)
         except ModelError:
             raise
         except TypeError as exc:
-            raise ModelError(f"`system` rejected the parameters {params!r}: {exc}") from None
-        if not isinstance(s, System):
-            raise ModelError(f"`system` returned {s!r}, not a System.")
-        if len(_SYSTEMS) > 256:
-            _SYSTEMS.clear()
-        _SYSTEMS[k] = s
-    return s
+            raise ModelError(f"`{kind}` rejected the parameters {params!r}: {exc}") from None
+        if not accept(obj):
+            raise ModelError(f"`{kind}` returned {obj!r}, not {expected}.")
+        if len(_CACHE) > 4096:
+            _CACHE.clear()
+        _CACHE[k] = obj
+    return obj
 
 
-_EXCITATIONS: dict = {}
+def build_system(factory, params: dict, qualname: str) -> System:
+    return _cached("system", factory, params, qualname, lambda s: isinstance(s, System),
+                   "a System")
 
 
 def build_excitation(factory, params: dict, qualname: str):
-    """``factory(**params)``, cached per process (excitations are immutable)."""
-    k = (qualname, json.dumps(params, sort_keys=True))
-    exc = _EXCITATIONS.get(k)
-    if exc is None:
-        try:
-            exc = factory(**params)
-        except ModelError:
-            raise
-        except TypeError as e:
-            raise ModelError(f"`excitation` rejected the parameters {params!r}: {e}") from None
-        if not is_excitation(exc):
-            raise ModelError(f"`excitation` returned {exc!r}, not an excitation.")
-        if len(_EXCITATIONS) > 4096:
-            _EXCITATIONS.clear()
-        _EXCITATIONS[k] = exc
-    return exc
+    return _cached("excitation", factory, params, qualname, is_excitation, "an excitation")
 
 
 def empty_result(n_dof: int, n_el: int) -> dict:

@@ -18,7 +18,8 @@ from stickslip import (
     Body, BodyPoint, Damper, Exact, FrictionElement, Harmonic, HarmonicSum, Karnopp, ModelError,
     Regularized, SampledTrack, SolverError, Spring, System, TrackPoint, seed_2dof, simulate,
 )
-from stickslip.integrate import _exact_kernels as EK
+from stickslip.integrate import _linalg as LA
+from stickslip.integrate import _poly as PO
 
 from reference import event_2dof as ref_event
 
@@ -69,7 +70,7 @@ def test_expm_accuracy(scale):
     rng = np.random.default_rng(int(scale * 1000))
     for n in (1, 3, 7, 12):
         A = rng.standard_normal((n, n)) * scale / math.sqrt(n)
-        got = EK.expm(A)
+        got = LA.expm(A)
         ref = _expm_long_double(A)
         big = float(np.abs(ref).max())
         assert float(np.abs(got - ref).max()) <= 1e-15 * n * math.sqrt(1.0 + scale) * big
@@ -85,7 +86,7 @@ def test_expm_of_a_mode_matrix_matches_scipy():
     A[0, 1], A[1, 0], A[1, 2], A[2, 3], A[3, 2] = 1.0, -833.0, 3.0, w, -w
     for h in (1e-4, 1e-3, 0.0125, 0.3):
         ref = scipy.linalg.expm(A * h)
-        assert np.abs(EK.expm(A * h) - ref).max() <= 1e-13 * np.abs(ref).max()
+        assert np.abs(LA.expm(A * h) - ref).max() <= 1e-13 * np.abs(ref).max()
 
 
 def test_spectral_bound_is_an_upper_bound():
@@ -93,48 +94,45 @@ def test_spectral_bound_is_an_upper_bound():
     for _ in range(20):
         A = rng.standard_normal((6, 6)) * rng.uniform(0.1, 100)
         rho = np.abs(np.linalg.eigvals(A)).max()
-        b = EK.spectral_bound(A)
+        b = LA.spectral_bound(A)
         assert rho <= b * (1 + 1e-12) and b <= 1.5 * rho
 
 
 # ------------------------------------------------------------------------------------------
 # root finding inside one cell
 # ------------------------------------------------------------------------------------------
-def _poly(coefs):
-    P = np.zeros((1, EK.KMAX))
-    P[0, :len(coefs)] = coefs
-    return P, len(coefs)
+def _first_root(coefs, rem=0.0):
+    c = np.zeros(PO.KMAX)
+    c[:len(coefs)] = coefs
+    return PO.first_root(c, 0, len(coefs), rem, np.zeros(160))
 
 
-@pytest.mark.parametrize("depth", [1e-6, 1e-10])
+@pytest.mark.parametrize("depth", [1e-6, 1e-10, 1e-14])
 def test_two_roots_in_one_cell_are_found(depth):
-    # f(s) = (s - 0.3)^2 - depth: positive at both ends, derivative - then +, two roots
-    # 0.3 -+ sqrt(depth) inside the cell (the case scipy#9228 misses)
-    c = [0.09 - depth, -0.6, 1.0]
-    P, K = _poly(c)
-    f0, f1, d0, d1 = c[0], sum(c), c[1], c[1] + 2 * c[2]
-    assert EK.hermite_low(f0, d0, f1, d1)
-    r = EK.first_root(P, 0, K, 0.0, True)
-    # near a double root the root is ill-conditioned: rounding / f' ~ 1e-17 / 2e-5 of the cell
+    # f(s) = (s - 0.3)^2 - depth: positive at both ends, two roots 0.3 -+ sqrt(depth) inside
+    # the cell (the case scipy#9228 misses); no sample needs to fall between them
+    r = _first_root([0.09 - depth, -0.6, 1.0])
+    # near a double root the root is ill-conditioned: rounding / f' ~ 1e-17 / 2e-7 of the cell
     assert abs(r - (0.3 - math.sqrt(depth))) <= 1e-15 / math.sqrt(depth) * 1e-2 + 1e-15
     # the same dip staying above zero is no event
-    P2, K2 = _poly([0.09 + depth, -0.6, 1.0])
-    assert EK.first_root(P2, 0, K2, 0.0, True) == -1.0
+    assert _first_root([0.09 + depth, -0.6, 1.0]) == -1.0
 
 
 def test_first_root_takes_the_first_of_several_sign_changes():
     # three roots in (0, 1): 0.2, 0.5, 0.8 (f(0) > 0, f(1) < 0)
     roots = np.array([0.2, 0.5, 0.8])
     c = -np.poly(roots)[::-1]  # -(s - 0.2)(s - 0.5)(s - 0.8), ascending powers
-    P, K = _poly(c)
-    assert abs(EK.first_root(P, 0, K, 0.0, False) - 0.2) <= 1e-15
+    assert abs(_first_root(c) - 0.2) <= 1e-15
+    # two close pairs before a far root: the first of all
+    c = np.poly([0.31, 0.3101, 0.7, 0.7001])[::-1]
+    assert abs(_first_root(c) - 0.31) <= 1e-12
 
 
-def test_hermite_screen_passes_clear_minima():
-    # a minimum far above zero (relative to the values) is screened out
-    assert not EK.hermite_low(1.0, -0.5, 1.0, 0.5)
-    assert not EK.hermite_low(1.0, -3.9, 1.0, 3.9)  # minimum 0.025 > 1e-3 x scale 3.9
-    assert EK.hermite_low(1.0, -3.99, 1.0, 3.99)  # minimum 0.0025 < 1e-3 x 3.99: checked
+def test_first_root_touch_within_rounding_counts():
+    # a minimum that touches zero to within the rounding bound rem is a (grazing) root
+    r = _first_root([0.25 + 1e-18, -1.0, 1.0], rem=1e-16)
+    assert abs(r - 0.5) <= 1e-7
+    assert _first_root([0.25 + 1e-6, -1.0, 1.0], rem=1e-16) == -1.0
 
 
 # ------------------------------------------------------------------------------------------
@@ -377,12 +375,25 @@ def test_symmetric_structure_switches_pairwise():
 # ------------------------------------------------------------------------------------------
 # numerical propagation
 # ------------------------------------------------------------------------------------------
-def test_sampled_track_with_numerical_propagation_agrees_with_expm(seed_exact):
+def test_sampled_track_closed_form_and_numerical_agree_with_the_harmonic(seed_exact):
     tt = np.arange(-0.5, 10.5, 5e-4)  # sampled from before t0 (the spline holds before it)
     track = SampledTrack(tt, 0.02 * np.sin(5.0 * tt))
-    res = simulate(seed_2dof(), track, Exact(), t_span=10.0, rtol=1e-11, atol=1e-13)
+    g2 = grid_rows(seed_exact)
+    # the spline is a piecewise cubic: propagated in closed form (its knots are not events)
+    cf = simulate(seed_2dof(), track, Exact(), t_span=10.0)
+    assert cf.stats.integrator == "expm" and cf.settings["propagation"] == "expm"
+    assert cf.events.size == seed_exact.events.size
+    assert list(cf.events["kind"]) == list(seed_exact.events["kind"])
+    g1 = grid_rows(cf)
+    # the spline differs from the sine by ~1e-15 m (h^4 w^4 A / 384) but its curvature by
+    # ~3e-7 m/s^2 (h^2 w^4 A / 12), which moves the stick forces by ~1e-3 N and a breakaway
+    # by up to 1e-7 s: the same solution to those limits
+    assert np.abs(cf.q[g1] - seed_exact.q[g2]).max() <= 1e-10
+    assert np.abs(cf.events["t"] - seed_exact.events["t"]).max() <= 1e-6
+    assert cf.energy_balance()["relative"] <= 1e-9
+    res = simulate(seed_2dof(), track, Exact("numerical"), t_span=10.0, rtol=1e-11, atol=1e-13)
     assert res.stats.integrator == "dop853" and res.settings["propagation"] == "numerical"
-    g1, g2 = grid_rows(res), grid_rows(seed_exact)
+    g1 = grid_rows(res)
     assert np.abs(res.q[g1] - seed_exact.q[g2]).max() <= 1e-8
     assert np.abs(res.v[g1] - seed_exact.v[g2]).max() <= 1e-7
     assert res.events.size == seed_exact.events.size
@@ -456,10 +467,11 @@ def test_grid_options():
 # ------------------------------------------------------------------------------------------
 # errors
 # ------------------------------------------------------------------------------------------
-def test_expm_needs_a_harmonic_input():
+def test_propagation_names():
+    # the closed form ("expm") covers harmonic and piecewise-polynomial inputs alike
     tt = np.linspace(0, 1, 11)
-    with pytest.raises(ModelError, match="`propagation`"):
-        simulate(seed_2dof(), SampledTrack(tt, tt), Exact("expm"), t_span=1.0)
+    res = simulate(seed_2dof(), SampledTrack(tt, 0.01 * tt), Exact("expm"), t_span=1.0)
+    assert res.stats.integrator == "expm" and res.stats.success
     with pytest.raises(ModelError, match="`propagation`"):
         Exact("fast")
 

@@ -12,8 +12,10 @@ vrel_j``) and ``P_visc`` (``sum_d c_d vrel_d^2``); the `work_integrals_*` kernel
 over each accepted step with the step's own stages and weights -- on demand, outside the timed
 solve -- so that ``E(t) - E(0) = W_in - W_fric - W_visc`` can be checked.
 
-The treatment and the sizes are compile-time constants of the solvers (`rk_solve_regularized`,
-`rk_solve_karnopp`; ``dims``): measured, runtime branches and sizes cost 30% and 15%.
+The treatment is a compile-time constant of the solvers (`rk_solve_regularized`,
+`rk_solve_karnopp`): measured, a runtime branch on it costs 30%. The sizes are run-time values,
+so one compiled signature serves every structure (sizes as compile-time constants ran the seed's
+tanh case 11% faster but compiled 15-30 s for every new shape).
 """
 
 from __future__ import annotations
@@ -53,7 +55,7 @@ def _row(L, k, z):
 
 
 @njit(cache=True, inline="always")
-def rhs(t, y, n, m, r, L, Wm, G, fs, fk, ekind, edata, edelays, tcode, tpar,
+def rhs(t, y, n, m, r, L, Wm, G, fs, fk, eharm, eknots, ecoef, edelays, tcode, tpar,
         z, rv, F, fb, ib, Gw, out, k):
     """``out[k, :] = f(t, y)`` for treatment ``tcode``. Leaves ``z = [q, v, u, u', u'']`` in ``z``, the friction-free accelerations
     and the relative velocities in ``rv``, the friction forces in ``F``.
@@ -65,7 +67,7 @@ def rhs(t, y, n, m, r, L, Wm, G, fs, fk, ekind, edata, edelays, tcode, tpar,
     """
     for i in range(2 * n):
         z[i] = y[i]
-    input_eval(ekind, edata, edelays, t, z, 2 * n)
+    input_eval(eharm, eknots, ecoef, edelays, t, z, 2 * n)
     nz = 2 * n + 2 * r  # acceleration and velocity rows do not depend on u''
     for r_ in range(n + m):
         s = 0.0
@@ -177,7 +179,7 @@ def _rms(x):
 
 
 @njit(cache=True, inline="always")
-def _rk_solve(dims, km, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
+def _rk_solve(km, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
               rtol, atol, first_step, max_step, max_steps, record):
     """Adaptive explicit RK with scipy's ``RungeKutta`` step control, step for step.
 
@@ -192,21 +194,19 @@ def _rk_solve(dims, km, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
     False only the first and last rows are kept.
     """
     L, Wm, G, fs, fk = km.L, km.Wm, km.G, km.fs, km.fk
-    ekind, edata, edelays = exc.kind, exc.data, exc.delays
+    eharm, eknots, ecoef, edelays = exc.harm, exc.knots, exc.coef, exc.delays
     z, rv, F, fb, ib, Gw = make_work(km)
-    # sizes as compile-time constants: ``dims`` holds tuples of lengths n, m, r and the number
-    # of stages, so each structure gets its own specialization (measured: 15% faster steps)
-    n = len(dims[0])
-    m = len(dims[1])
-    r = len(dims[2])
-    ns = len(dims[3])
+    n = km.n
+    m = km.m
+    r = km.r
+    ns = B.size
     ny = 2 * n
     Kst = np.empty((ns + 1, ny))  # stages; row 0 holds f(t, y), row ns f(t + h, y_new) (FSAL)
     ytmp = np.empty(ny)
     ynew = np.empty(ny)
     err = np.empty(ny)
     y = y0.copy()
-    rhs(t0, y, n, m, r, L, Wm, G, fs, fk, ekind, edata, edelays, tcode, tpar,
+    rhs(t0, y, n, m, r, L, Wm, G, fs, fk, eharm, eknots, ecoef, edelays, tcode, tpar,
         z, rv, F, fb, ib, Gw, Kst, 0)
     nfev = 1
     if first_step > 0.0:
@@ -223,7 +223,7 @@ def _rk_solve(dims, km, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
         h0 = initial_step_h0(d0, d1, interval)
         for i in range(ny):
             ytmp[i] = y[i] + h0 * Kst[0, i]
-        rhs(t0 + h0, ytmp, n, m, r, L, Wm, G, fs, fk, ekind, edata, edelays, tcode,
+        rhs(t0 + h0, ytmp, n, m, r, L, Wm, G, fs, fk, eharm, eknots, ecoef, edelays, tcode,
             tpar, z, rv, F, fb, ib, Gw, Kst, ns)
         nfev += 1
         for i in range(ny):
@@ -269,14 +269,14 @@ def _rk_solve(dims, km, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
                     for j in range(s):
                         acc += A[s, j] * Kst[j, i]
                     ytmp[i] = y[i] + h * acc
-                rhs(t + C[s] * h, ytmp, n, m, r, L, Wm, G, fs, fk, ekind, edata, edelays,
+                rhs(t + C[s] * h, ytmp, n, m, r, L, Wm, G, fs, fk, eharm, eknots, ecoef, edelays,
                     tcode, tpar, z, rv, F, fb, ib, Gw, Kst, s)
             for i in range(ny):
                 acc = 0.0
                 for j in range(ns):
                     acc += B[j] * Kst[j, i]
                 ynew[i] = y[i] + h * acc
-            rhs(t + h, ynew, n, m, r, L, Wm, G, fs, fk, ekind, edata, edelays, tcode,
+            rhs(t + h, ynew, n, m, r, L, Wm, G, fs, fk, eharm, eknots, ecoef, edelays, tcode,
                 tpar, z, rv, F, fb, ib, Gw, Kst, ns)
             nfev += ns
             for i in range(ny):
@@ -317,26 +317,26 @@ def _rk_solve(dims, km, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
 
 
 @njit(cache=True)
-def rk_solve_regularized(dims, km, exc, tpar, A, B, C, E, error_order, t0, t1, y0,
+def rk_solve_regularized(km, exc, tpar, A, B, C, E, error_order, t0, t1, y0,
                          rtol, atol, first_step, max_step, max_steps, record):
     """`_rk_solve` specialized for the tanh law (a constant ``tcode`` prunes the other branch;
     a runtime branch on the treatment in the hot loop costs ~30%, measured)."""
-    return _rk_solve(dims, km, exc, REGULARIZED, tpar, A, B, C, E, error_order, t0, t1, y0,
+    return _rk_solve(km, exc, REGULARIZED, tpar, A, B, C, E, error_order, t0, t1, y0,
                      rtol, atol, first_step, max_step, max_steps, record)
 
 
 @njit(cache=True)
-def rk_solve_karnopp(dims, km, exc, tpar, A, B, C, E, error_order, t0, t1, y0,
+def rk_solve_karnopp(km, exc, tpar, A, B, C, E, error_order, t0, t1, y0,
                      rtol, atol, first_step, max_step, max_steps, record):
     """`_rk_solve` specialized for the Karnopp switch model."""
-    return _rk_solve(dims, km, exc, KARNOPP, tpar, A, B, C, E, error_order, t0, t1, y0,
+    return _rk_solve(km, exc, KARNOPP, tpar, A, B, C, E, error_order, t0, t1, y0,
                      rtol, atol, first_step, max_step, max_steps, record)
 
 
 @njit(cache=True, inline="always")
 def _evaluate_rows(km, exc, tcode, tpar, ts, ys):
     L, Wm, G, fs, fk = km.L, km.Wm, km.G, km.fs, km.fk
-    ekind, edata, edelays = exc.kind, exc.data, exc.delays
+    eharm, eknots, ecoef, edelays = exc.harm, exc.knots, exc.coef, exc.delays
     z, rv, F, fb, ib, Gw = make_work(km)
     N = ts.size
     n, m, r = km.n, km.m, km.r
@@ -351,7 +351,7 @@ def _evaluate_rows(km, exc, tcode, tpar, ts, ys):
     for k in range(N):
         for i in range(ny):
             y[i] = ys[k, i]
-        rhs(ts[k], y, n, m, r, L, Wm, G, fs, fk, ekind, edata, edelays, tcode, tpar,
+        rhs(ts[k], y, n, m, r, L, Wm, G, fs, fk, eharm, eknots, ecoef, edelays, tcode, tpar,
             z, rv, F, fb, ib, Gw, dy, 0)
         for i in range(r):
             u[k, i] = z[2 * n + i]
@@ -367,7 +367,7 @@ def _evaluate_rows(km, exc, tcode, tpar, ts, ys):
 @njit(cache=True, inline="always")
 def _work_integrals(km, exc, tcode, tpar, A, B, C, ts, ys, hs):
     L, Wm, G, fs, fk = km.L, km.Wm, km.G, km.fs, km.fk
-    ekind, edata, edelays = exc.kind, exc.data, exc.delays
+    eharm, eknots, ecoef, edelays = exc.harm, exc.knots, exc.coef, exc.delays
     z, rv, F, fb, ib, Gw = make_work(km)
     N = ts.size
     n, m, r = km.n, km.m, km.r
@@ -396,7 +396,7 @@ def _work_integrals(km, exc, tcode, tpar, A, B, C, ts, ys, hs):
                     for j in range(s):
                         a_ += A[s, j] * Kst[j, i]
                     ytmp[i] = y[i] + h * a_
-            rhs(ts[k] + C[s] * h, ytmp, n, m, r, L, Wm, G, fs, fk, ekind, edata, edelays,
+            rhs(ts[k] + C[s] * h, ytmp, n, m, r, L, Wm, G, fs, fk, eharm, eknots, ecoef, edelays,
                 tcode, tpar, z, rv, F, fb, ib, Gw, Kst, s)
             p = powers(km, z, rv, F)
             for c_ in range(3):

@@ -19,8 +19,10 @@ Every quantity the right-hand side needs is linear in ``z = [q, v, u, u', u'']``
 ``Wm = M^-1 Wf`` (n, m), ``G = Wf^T M^-1 Wf`` the Delassus matrix (m, m), ``fs``/``fk`` static
 limits and kinetic forces (m,), ``cd`` damper coefficients (md,).
 
-`KernelInput` -- the track input: ``kind`` (`HARMONIC` or `SPLINE`), ``data`` (rows
-``[amplitude, omega, phase]`` or ``[t_k, a0, a1, a2, a3]``) and the channel delays (r,).
+`KernelInput` -- the track input: a sum of harmonics (``harm`` rows ``[amplitude, omega,
+phase]``) plus a piecewise cubic (``knots`` (K+1,), ``coef`` (K+2, 4) rows ``[a0, a1, a2, a3]``:
+row 0 before the first knot, row i+1 on ``[t_i, t_{i+1})`` in ``d = t - t_i``, the last after
+the last knot); either part may be empty. ``delays`` (r,): channel i sees ``x(t - delays[i])``.
 """
 
 from __future__ import annotations
@@ -30,9 +32,7 @@ from collections import namedtuple
 KernelModel = namedtuple("KernelModel", ["L", "Wm", "G", "fs", "fk", "cd", "n", "m", "r", "p",
                                          "md"])
 
-KernelInput = namedtuple("KernelInput", ["kind", "data", "delays"])
-HARMONIC = 0
-SPLINE = 1
+KernelInput = namedtuple("KernelInput", ["harm", "knots", "coef", "delays"])
 
 #: what a Runge-Kutta kernel returns: accepted times (N,), states (N, 2n), counters, status
 RKRun = namedtuple("RKRun", ["ts", "ys", "n_steps", "n_rejected", "nfev", "status"])
@@ -40,11 +40,38 @@ RKRun = namedtuple("RKRun", ["ts", "ys", "n_steps", "n_rejected", "nfev", "statu
 #: rows of a run: forces and inputs the Result shows, evaluated at the recorded states
 Rows = namedtuple("Rows", ["u", "du", "acc", "vrel", "Ff"])
 
+#: the structure as the exact solver sees it: rows over ``z = [q, v, u, u', u'', 1]``
+#: (``nz = 2n + 3r + 1``): friction-free accelerations ``A0`` (n), relative velocities ``Gz``,
+#: friction-free relative accelerations ``C0``, static limits ``Ls``, kinetic forces ``Lk`` and
+#: normal forces ``Nz`` of the friction elements (m each; ``load[j]`` 1 where the normal force
+#: varies, 0 for a constant one), the power rows (track velocity under each friction element
+#: ``Vf``; force ``Tf`` and track velocity ``Tv`` of each spring or damper attached to the
+#: track; relative velocity ``Dv`` and coefficient ``cd`` of each damper), ``Wm = M^-1 Wf``, the
+#: Delassus matrix ``G`` and the weights ``wgt`` (nominal static limits) that share a redundant
+#: lock's force
+ExactModel = namedtuple("ExactModel", ["A0", "Gz", "C0", "Ls", "Lk", "Nz", "load", "Vf", "Tf",
+                                       "Tv", "Dv", "cd", "Wm", "G", "wgt", "n", "m", "r", "nz"])
+
+#: the input as the closed-form propagator sees it: the harmonics' frequencies ``om`` (N,),
+#: ``Om`` (3r, 2N) mapping ``s = [sin w_k t, cos w_k t]_k`` to their part of ``[u, u', u'']``,
+#: the polynomial part (``knots``, ``coef`` as in `KernelInput`; ``bk`` (R, K+1) the knot times
+#: each channel sees, ``knots + delay``, computed once so that every piece starts at one
+#: representable time), the channel delays and ``R``: the number of channels with a
+#: polynomial part (0 or r)
+ClosedInput = namedtuple("ClosedInput", ["om", "Om", "knots", "coef", "bk", "delays", "R"])
+
 #: what the exact event loop returns: rows (times, states, modes, event flags), the events
-#: (time, element, kind code), counters (steps or cells, rejected steps, RHS evaluations) and
-#: the status with the time reached
+#: (time, element, kind code), counters and the status with the time reached. ``counters``:
+#: see `EXACT_COUNTERS`.
 ExactRun = namedtuple("ExactRun", ["ts", "ys", "modes", "is_event", "ev_t", "ev_j", "ev_k",
-                                   "n_steps", "n_rejected", "nfev", "status", "t_stop"])
+                                   "counters", "diag", "status", "t_stop"])
+
+#: names of ``ExactRun.counters`` (one int64 array, so the kernel's signature never changes)
+EXACT_COUNTERS = ("cells", "rejected", "nfev", "mode_builds", "mode_hits", "mode_misses",
+                  "propagators", "taylor_cells", "root_searches", "selections")
+#: names of ``ExactRun.diag`` (float64): the largest velocity change a projection onto the stick
+#: constraints made (m/s; rounding-level unless an event was missed)
+EXACT_DIAG = ("max_projection",)
 
 #: `Rows` of an exact run and, when asked for, the cumulative works (N, 3)
 ExactRows = namedtuple("ExactRows", ["u", "du", "acc", "vrel", "Ff", "work"])

@@ -1,13 +1,11 @@
 """Driver of the `Exact` treatment: set-valued Coulomb friction, event to event.
 
-Python side only: the extended-state arrays the kernels read, timing, and the `RunOutput`.
-The event loops are compiled (``_exact_kernels.py``); the method is in ``docs/exact.md``.
-
-Between events every element is stuck (``vrel == 0`` exactly, stick force from the box problem)
-or slipping (``+-f_kinetic``); the dynamics are linear and time-invariant, so for harmonic inputs
-the state extended with the track generator ``[sin(w t), cos(w t), 1]`` is propagated exactly by
-a matrix exponential (``propagation="expm"``); other inputs use a compiled DOP853 with root
-finding on its dense output (``"numerical"``).
+Python side only: the arrays the kernels read (`ExactModel`, `ClosedInput`, `KernelInput`),
+the checks that no input can make the solve run out of time resolution or memory, timing, and
+the `RunOutput`. The one event loop is compiled (``_exact_loop.py``) with its two propagators:
+the closed form (``_closed.py``: harmonic and piecewise-polynomial inputs, exact) and DOP853
+(``_numerical.py``, ``Exact(propagation="numerical")``, the cross-check). The method and its
+guarantees: ``docs/exact.md``.
 """
 
 from __future__ import annotations
@@ -18,219 +16,166 @@ import time
 import numpy as np
 
 from ..errors import ModelError
-from ..excitation import Harmonic, HarmonicSum, kernel_input
+from ..excitation import kernel_input
 from ..result import RunOutput
-from . import _exact_kernels as EK
+from . import _exact_loop as EL
+from . import _exact_rows as ER
+from . import _numerical as NU
+from ._closed import H_RHO, JMAX
 from ._warm import once
+from .contracts import EXACT_COUNTERS, EXACT_DIAG, ClosedInput, ExactModel
 
-#: zero tolerances of the event functions, relative to a velocity / force scale (see `_tolerances`)
-ZERO_TOL = 1e-12
+#: level-1 mode slots (3^m modes exist; a run visits few) and the memory the level-2
+#: propagators may take
+MODE_SLOTS = 64
+LEVEL2_BYTES = 64e6
+#: the most memory the output rows may take before a run is refused
+ROWS_BYTES = 4e9
 
 
 def solve(system, excitation, treatment, s) -> RunOutput:
     """Event-driven simulation (``s``: `simulate`'s checked settings; ``rtol``/``atol`` are
     used by numerical propagation only).
 
-    Rows on the grid ``t0, t0 + dt_out, ..., t1`` plus two rows (before/after) at every event;
-    ``h`` is NaN throughout (the rows are not steps), ``is_event`` marks event rows.
+    Rows on the grid ``t0, t0 + dt_out, ..., t1`` plus two rows (before/after) at every event
+    (with ``record=False`` only the first and last rows); ``h`` is NaN throughout (the rows
+    are not steps), ``is_event`` marks event rows.
     """
-    harmonic = isinstance(excitation, Harmonic | HarmonicSum)
-    prop = treatment.propagation
-    if prop == "auto":
-        prop = "expm" if harmonic else "numerical"
-    elif prop == "expm" and not harmonic:
-        raise ModelError(
-            f"`propagation` ('expm') needs a Harmonic or HarmonicSum excitation, got "
-            f"{type(excitation).__name__}: a sampled profile is not the output of a linear "
-            "oscillator. Use Exact(propagation='numerical') or 'auto'."
-        )
-    if system.n_friction > 39:
-        raise ModelError(f"`system` has {system.n_friction} friction elements; the exact "
-                         "treatment supports at most 39 (mode codes are base-3 int64).")
+    prop = "numerical" if treatment.propagation == "numerical" else "expm"
+    em = exact_model(system)
+    ki = kernel_input(excitation, system.input_delays)
+    ci = closed_input(ki, system.n_inputs)
+    _check_grid(system, treatment, s, ki)
     y0 = np.array(s.y0, dtype=float)
+    tr = treatment
+    nx = 2 * em.n + 1 + 4 * ci.R
+    per2 = (JMAX - 1 if s.record else 1) * 2 * em.n * (nx + 2 * ci.om.size) * 8 + 2 * nx * nx * 8
+    slots2 = int(max(1, min(16, LEVEL2_BYTES // per2)))
     if prop == "expm":
-        return _run_expm(system, excitation, treatment, s, y0)
-    return _run_numerical(system, excitation, treatment, s, y0)
-
-
-# -------------------------------------------------------------------------------------------
-# arrays
-# -------------------------------------------------------------------------------------------
-def expm_layout(system, excitation) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(X, Abase, lay)`` for the expm layout ``x = [q, v, sin w_h t, cos w_h t ..., 1]``.
-
-    Input channel i sees ``x(t - tau_i)``, i.e. each harmonic with phase
-    ``phi_hi = phi_h - w_h tau_i``; ``A sin(w t + phi) = A cos(phi) sin(w t) + A sin(phi) cos(w t)``,
-    so all channels share one ``[sin, cos]`` pair per harmonic (2H + 1 extra components).
-    """
-    km = system.kernel_model()
-    L = km.L
-    n, r = system.n_dof, system.n_inputs
-    terms = excitation.terms
-    H = len(terms)
-    nx = 2 * n + 2 * H + 1
-    nz = 2 * n + 3 * r
-    Z = np.zeros((nz, nx))
-    Z[:2 * n, :2 * n] = np.eye(2 * n)
-    Abase = np.zeros((nx, nx))
-    Abase[:n, n:2 * n] = np.eye(n)
-    for h, term in enumerate(terms):
-        A, w = term.amplitude, term.omega
-        iS, iC = 2 * n + 2 * h, 2 * n + 2 * h + 1
-        Abase[iS, iC] = w
-        Abase[iC, iS] = -w
-        for i, tau in enumerate(system.input_delays):
-            phi = term.phase - w * tau
-            c, s = math.cos(phi), math.sin(phi)
-            Z[2 * n + i, iS] += A * c
-            Z[2 * n + i, iC] += A * s
-            Z[2 * n + r + i, iS] += -A * w * s
-            Z[2 * n + r + i, iC] += A * w * c
-            Z[2 * n + 2 * r + i, iS] += -A * w * w * c
-            Z[2 * n + 2 * r + i, iC] += -A * w * w * s
-    X = np.ascontiguousarray(L @ Z)
-    return X, Abase, _lay(km, nx)
-
-
-def inputs_layout(system) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(X, Abase, lay)`` for the inputs layout ``x = [q, v, u, u', u'', 1]``."""
-    km = system.kernel_model()
-    L = km.L
-    nz = L.shape[1]
-    X = np.zeros((L.shape[0], nz + 1))
-    X[:, :nz] = L
-    return X, np.zeros((nz + 1, nz + 1)), _lay(km, nx=nz + 1)
-
-
-def _lay(km, nx) -> np.ndarray:
-    """Sizes ``[n, m, r, p, md, nx]`` as the event loops read them."""
-    return np.array([km.n, km.m, km.r, km.p, km.md, nx], dtype=np.int64)
-
-
-def _tolerances(system, excitation, t0, t1, y0) -> np.ndarray:
-    """Zero tolerances of the event functions: ``ZERO_TOL`` times a velocity scale for the
-    relative velocities, times ``fs_j`` for the stick-force margins.
-
-    The velocity scale is the largest of the initial velocities, the track velocity and the
-    velocity a friction force gives in a characteristic time ``1/omega_c``
-    (``fs_j G_jj / omega_c``), ``omega_c`` the highest undamped natural frequency (or the
-    track's, or ``1/(t1 - t0)``).
-    """
-    m, n = system.n_friction, system.n_dof
-    w_c = _omega_c(system, excitation, t0, t1)
-    if isinstance(excitation, Harmonic | HarmonicSum):
-        v_track = sum(abs(h.amplitude) * h.omega for h in excitation.terms)
+        args = (em, ki, ci)
+        rest = (tr.max_events, s.max_steps, tr.max_chatter, tr.chatter_window, MODE_SLOTS,
+                slots2)
+        kernel = EL.solve_closed
+        integrator = "expm"
     else:
-        tt, xx = excitation.t, excitation.x
-        v_track = float(np.max(np.abs(np.diff(xx) / np.diff(tt))))
-    v_fric = max((system.fs_max[j] * system.G[j, j] / w_c for j in range(m)), default=0.0)
-    vscale = max(float(np.max(np.abs(y0[n:]), initial=0.0)), v_track, v_fric, 1e-300)
-    tol = np.empty(max(2 * m, 1))
-    tol[:] = ZERO_TOL * vscale
-    tol[m:2 * m] = ZERO_TOL * system.fs_max
-    return tol
+        tab = NU.dop853_tableau()
+        hmax = H_RHO / _omega_c(system, ki, s.t0, s.t1)
+        args = (em, ki, ci)
+        rest = (tr.max_events, s.max_steps, tr.max_chatter, tr.chatter_window, MODE_SLOTS,
+                s.rtol, s.atol, hmax, tab)
+        kernel = EL.solve_numerical
+        integrator = "dop853"
+    once(kernel, lambda: kernel(*args, 0.0, 1e-6, y0, 1e-6, s.record, *rest))
+    tic = time.perf_counter()
+    run = kernel(*args, s.t0, s.t1, y0, tr.dt_out, s.record, *rest)
+    wall = time.perf_counter() - tic
+    rows = ER.exact_rows(em, ki, run.ts, run.ys, run.modes)
+    counters = dict(zip(EXACT_COUNTERS, (int(c) for c in run.counters)))
+    counters.update(zip(EXACT_DIAG, (float(d) for d in run.diag)))
+
+    def works():  # on first access of Result.work (exact integrals over every row interval)
+        gx, gw = np.polynomial.legendre.leggauss(12)
+        return ER.exact_works(em, ki, ci, run.ts, run.ys, run.modes, s.t1 - s.t0, gx, gw)
+
+    settings = {"propagation": prop if prop == "numerical" else "expm", "dt_out": tr.dt_out,
+                "record": s.record, "counters": counters}
+    if prop == "numerical":
+        settings.update(rtol=s.rtol, atol=s.atol)
+    detail = f"{run.ev_t.size} events, {counters['cells']} steps"
+    if run.status == EL.CHATTERING:
+        detail = (f"{tr.max_chatter} mode selections followed each other within "
+                  f"{tr.chatter_window:g} s at t = {float(run.t_stop):.12g} s; last elements "
+                  f"switching: {_last_switching(system, run)}. The model may be degenerate or "
+                  "`chatter_window`/`max_chatter` too strict. " + detail)
+    n = system.n_dof
+    return RunOutput(
+        t=run.ts, y=np.ascontiguousarray(run.ys[:, :2 * n]), a=rows.acc, u=rows.u,
+        du=rows.du, vrel=rows.vrel, Ff=rows.Ff, mode=run.modes, h=np.full(run.ts.size, np.nan),
+        work=works, n_steps=counters["cells"], n_rejected=counters["rejected"],
+        nfev=counters["nfev"], wall_time_s=wall, status=run.status, integrator=integrator,
+        settings=settings, t_stop=float(run.t_stop), is_event=run.is_event,
+        event_t=run.ev_t, event_element=run.ev_j, event_kind=run.ev_k, detail=detail,
+    )
 
 
-def _omega_c(system, excitation, t0, t1) -> float:
+def exact_model(system) -> ExactModel:
+    """The `ExactModel` of a System: its kernel rows with a constant column appended."""
+    km = system.kernel_model()
+    n, m, r, p, md = km.n, km.m, km.r, km.p, km.md
+    nz = 2 * n + 3 * r + 1
+    L = np.zeros((km.L.shape[0], nz))
+    L[:, :nz - 1] = km.L
+    rows = lambda a, b: np.ascontiguousarray(L[a:b])  # noqa: E731
+    const = lambda v: np.ascontiguousarray(  # noqa: E731
+        np.column_stack([np.zeros((m, nz - 1)), np.asarray(v, float).reshape(m, 1)]))
+    base = n + 3 * m
+    c = lambda a: np.array(a, dtype=float, order="C")  # noqa: E731
+    return ExactModel(
+        A0=rows(0, n), Gz=rows(n, n + m), C0=rows(n + m, n + 2 * m), Ls=const(km.fs),
+        Lk=const(km.fk), Nz=const(np.ones(m)), load=np.zeros(m, np.int8),
+        Vf=rows(n + 2 * m, n + 3 * m), Tf=rows(base, base + p), Tv=rows(base + p, base + 2 * p),
+        Dv=rows(base + 2 * p, base + 2 * p + md), cd=c(km.cd), Wm=c(km.Wm), G=c(km.G),
+        wgt=c(km.fs), n=n, m=m, r=r, nz=nz)
+
+
+def closed_input(ki, r) -> ClosedInput:
+    """The `ClosedInput` of a `KernelInput`: each harmonic ``A sin(w t + phi)`` seen by channel
+    c as ``A sin(w t + phi - w tau_c)`` is ``A cos(th) sin(w t) + A sin(th) cos(w t)``, with
+    its derivatives, one [sin, cos] pair per harmonic shared by all channels."""
+    H = ki.harm.shape[0]
+    Om = np.zeros((3 * r, 2 * H))
+    for h in range(H):
+        A, w, phi = ki.harm[h]
+        for i, tau in enumerate(ki.delays):
+            th = phi - w * tau
+            cs, sn = math.cos(th), math.sin(th)
+            Om[i, 2 * h], Om[i, 2 * h + 1] = A * cs, A * sn
+            Om[r + i, 2 * h], Om[r + i, 2 * h + 1] = -A * w * sn, A * w * cs
+            Om[2 * r + i, 2 * h], Om[2 * r + i, 2 * h + 1] = -A * w * w * cs, -A * w * w * sn
+    R = r if ki.knots.size else 0
+    bk = np.ascontiguousarray(ki.knots[None, :] + ki.delays[:R, None]) if R else \
+        np.zeros((0, 0))
+    return ClosedInput(np.ascontiguousarray(ki.harm[:, 1]), Om, ki.knots, ki.coef, bk,
+                       ki.delays, R)
+
+
+def _omega_c(system, ki, t0, t1) -> float:
     """Highest undamped natural frequency of the friction-free structure, or the highest track
     harmonic, or ``1 / (t1 - t0)`` (rad/s)."""
     lam = np.linalg.eigvals(system.Minv @ system.K).real
     w_c = max(math.sqrt(max(float(lam.max(initial=0.0)), 0.0)), 1.0 / (t1 - t0))
-    if isinstance(excitation, Harmonic | HarmonicSum):
-        w_c = max(w_c, max(h.omega for h in excitation.terms))
+    if ki.harm.shape[0]:
+        w_c = max(w_c, float(ki.harm[:, 1].max()))
+    if ki.knots.size > 1:
+        w_c = max(w_c, 1.0 / float(np.diff(ki.knots).min()))
     return w_c
 
 
-# -------------------------------------------------------------------------------------------
-# expm propagation
-# -------------------------------------------------------------------------------------------
-def _run_expm(system, excitation, treatment, s, y0) -> RunOutput:
-    km = system.kernel_model()
-    X, Abase, lay = expm_layout(system, excitation)
-    tol = _tolerances(system, excitation, s.t0, s.t1, y0)
-    args = (X, km.Wm, km.G, km.fs, km.fk, lay, Abase)
-    tr = treatment
-    once("exact.expm", lambda: EK.solve_expm(*args, s.t0, s.t1, y0, tr.dt_out, tol,
-                                            tr.max_events, 1, tr.max_chatter,
-                                            tr.chatter_window))
-    tic = time.perf_counter()
-    run = EK.solve_expm(*args, s.t0, s.t1, y0, tr.dt_out, tol, tr.max_events, s.max_steps,
-                        tr.max_chatter, tr.chatter_window)
-    wall = time.perf_counter() - tic
-    exc = kernel_input(excitation, system.input_delays)
-
-    def rows(work):
-        return EK.evaluate_rows_exact(0, X, km.Wm, km.G, km.fs, km.fk, km.cd, lay, Abase,
-                                      exc.kind, exc.data, exc.delays, run.ts, run.ys,
-                                      run.modes, work)
-
-    r = rows(False)
-    # works on first access of Result.work (exact integrals over every row interval)
-    return _output(system, tr, s, run, r, lambda: rows(True).work, "expm", wall,
-                   {"propagation": "expm", "dt_out": tr.dt_out})
-
-
-def _dop853_tableau():
-    """scipy's DOP853 coefficients (Hairer's dop853.f): ``A`` (16, 16) including the three
-    extra stages of the dense output, ``B`` (12), ``C`` (16), ``E3``/``E5`` (13), ``D`` (4, 16)."""
-    from scipy.integrate._ivp import dop853_coefficients as dc
-
-    c = lambda a: np.array(a, dtype=float, order="C")  # noqa: E731
-    return (c(dc.A), c(dc.B), c(dc.C[:dc.N_STAGES_EXTENDED]), c(dc.E3), c(dc.E5), c(dc.D))
-
-
-def _run_numerical(system, excitation, treatment, s, y0) -> RunOutput:
-    km = system.kernel_model()
-    X, Abase, lay = inputs_layout(system)
-    tol = _tolerances(system, excitation, s.t0, s.t1, y0)
-    exc = kernel_input(excitation, system.input_delays)
-    tab = _dop853_tableau()
-    # the dense output is sampled at 8 points per step for sign changes: keep a step below
-    # 1/2 rad of the fastest undamped mode (or track harmonic), like the expm grid
-    max_step = min(EK.H_RHO / _omega_c(system, excitation, s.t0, s.t1), s.t1 - s.t0)
-    args = (X, km.Wm, km.G, km.fs, km.fk, km.cd, lay, exc.kind, exc.data, exc.delays) + tab
-    tr = treatment
-    once("exact.numerical", lambda: EK.solve_numerical(
-        *args, s.t0, s.t1, y0, tr.dt_out, s.rtol, s.atol, max_step, tol, tr.max_events, 1,
-        tr.max_chatter, tr.chatter_window))
-    tic = time.perf_counter()
-    run = EK.solve_numerical(*args, s.t0, s.t1, y0, tr.dt_out, s.rtol, s.atol, max_step, tol,
-                             tr.max_events, s.max_steps, tr.max_chatter, tr.chatter_window)
-    wall = time.perf_counter() - tic
-    n = system.n_dof
-    r = EK.evaluate_rows_exact(1, X, km.Wm, km.G, km.fs, km.fk, km.cd, lay, Abase, exc.kind,
-                               exc.data, exc.delays, run.ts, run.ys, run.modes, False)
-    works = np.ascontiguousarray(run.ys[:, 2 * n:2 * n + 3])
-    return _output(system, tr, s, run, r, works, "dop853", wall,
-                   {"propagation": "numerical", "dt_out": tr.dt_out, "rtol": s.rtol,
-                    "atol": s.atol})
-
-
-def _output(system, treatment, s, run, rows, works, integrator, wall, settings) -> RunOutput:
-    """The `RunOutput` of an exact run; with ``record=False`` only its first and last rows
-    (the events are kept: they are the run's counters)."""
-    n = system.n_dof
-    keep = slice(None) if s.record else np.array([0, run.ts.size - 1])
-    settings = dict(settings, record=s.record)
-    detail = f"{run.ev_t.size} events, {run.n_steps} steps"
-    if run.status == EK.CHATTERING:
-        detail = (f"{treatment.max_chatter} mode selections followed each other within "
-                  f"{treatment.chatter_window:g} s at t = {float(run.t_stop):.12g} s; last "
-                  f"elements switching: {_last_switching(system, run)}. The model may be "
-                  "degenerate (e.g. a zero Delassus entry) or `chatter_window`/`max_chatter` "
-                  "too strict. " + detail)
-    t = run.ts[keep]
-    if not callable(works):
-        works = works[keep]
-    return RunOutput(
-        t=t, y=np.ascontiguousarray(run.ys[keep, :2 * n]), a=rows.acc[keep], u=rows.u[keep],
-        du=rows.du[keep], vrel=rows.vrel[keep], Ff=rows.Ff[keep], mode=run.modes[keep],
-        h=np.full(t.size, np.nan), work=works, n_steps=run.n_steps,
-        n_rejected=run.n_rejected, nfev=run.nfev, wall_time_s=wall, status=run.status,
-        integrator=integrator, settings=settings, t_stop=float(run.t_stop),
-        is_event=run.is_event[keep] if s.record else np.zeros(2, bool), event_t=run.ev_t,
-        event_element=run.ev_j, event_kind=run.ev_k, detail=detail,
-    )
+def _check_grid(system, treatment, s, ki) -> None:
+    """Refuse, before any memory is taken, a run the time resolution or the memory cannot
+    carry: cells shorter than the spacing of floating-point times, an output interval below
+    it, or more output rows than ``ROWS_BYTES`` hold."""
+    tmax = max(abs(s.t0), abs(s.t1))
+    res = 1e3 * np.spacing(tmax) if tmax > 0 else 0.0
+    if treatment.dt_out <= res:
+        raise ModelError(
+            f"`dt_out` ({treatment.dt_out:g} s) is below the time resolution at t = {tmax:g} s "
+            f"({np.spacing(tmax):.3g} s between representable times): increase dt_out or "
+            "shift the time span towards 0.")
+    h = H_RHO / _omega_c(system, ki, s.t0, s.t1)
+    if h <= res:
+        raise ModelError(
+            f"`t_span` ({s.t0:g}, {s.t1:g}) s: near t = {tmax:g} s the representable times are "
+            f"{np.spacing(tmax):.3g} s apart, too coarse for this structure's fastest motion "
+            f"(cells of {h:.3g} s): shorten the span or shift it towards 0.")
+    if s.record:
+        rows = (s.t1 - s.t0) / treatment.dt_out + 1
+        per_row = 8 * (1 + 2 * system.n_dof + 2 * system.n_inputs + system.n_dof
+                       + 3 * system.n_friction) + system.n_friction
+        if rows * per_row > ROWS_BYTES:
+            raise ModelError(
+                f"`t_span`/`dt_out` asks for {rows:.3g} output rows ({rows * per_row / 1e9:.3g} "
+                f"GB): increase dt_out (Exact(dt_out=...)) or run with record=False.")
 
 
 def _last_switching(system, run) -> str:

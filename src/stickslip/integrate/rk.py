@@ -46,11 +46,11 @@ def solve(system, excitation, treatment, s) -> RunOutput:
     tpar = _parameters(treatment)
     n = system.n_dof
     A, B, C, E = (np.array(x) for x in (tab.a, tab.b, tab.c, tab.e))
-    # tuples whose lengths are the sizes: the kernel is specialized (compiled, cached) per
-    # structure, with n, m, r and the number of stages as compile-time constants
-    dims = ((0,) * n, (0,) * system.n_friction, (0,) * system.n_inputs, (0,) * tab.n_stages)
-    args = (dims, km, exc, tpar, A, B, C, E, tab.error_order)
-    once((solver, tuple(len(d) for d in dims)),
+    # one compiled signature for every structure: sizes are run-time values (a kernel
+    # specialized per shape ran 11 % faster on the seed's tanh case but compiled for 15-30 s
+    # for every new shape)
+    args = (km, exc, tpar, A, B, C, E, tab.error_order)
+    once(solver,
          lambda: solver(*args, 0.0, 1e-9, s.y0, 1e-3, 1e-6, 0.0, math.inf, 1, False))
     tic = time.perf_counter()
     run = solver(*args, s.t0, s.t1, s.y0, s.rtol, s.atol, s.first_step or 0.0, s.max_step,

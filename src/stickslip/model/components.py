@@ -1,4 +1,4 @@
-"""Components of a linear mechanical structure with friction (DESIGN.md §1).
+"""Components of a linear mechanical structure with friction (``docs/design.md``, "Model").
 
 A structure is made of rigid `Body` objects (vertical displacement, and a pitch angle when the body
 has a pitch inertia) joined by two-point elements: `Spring`, `Damper` and `FrictionElement`.

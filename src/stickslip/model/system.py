@@ -1,4 +1,4 @@
-"""`System`: components assembled once into the arrays of DESIGN.md Eq. (1).
+"""`System`: components assembled once into the arrays of the model (``docs/design.md``).
 
     M q'' + D q' + K q = -Bk u(t) - Bc u'(t) - Wf Ff
 

@@ -1,0 +1,219 @@
+"""Rows of an exact run (compiled, outside the timed solve): forces, accelerations, works.
+
+`exact_rows` evaluates, at every recorded row, the track input, the accelerations, the relative
+velocities (exactly 0 while stuck) and the friction forces of the row's mode. `exact_works`
+integrates the powers (track input ``sum F_e beta_e . u'``, friction ``sum Ff_j vrel_j``,
+viscous ``sum c_d vrel_d^2``) over every row interval: it propagates the row's state in the
+interval's mode with the closed form (pieces no longer than a cell, split at the input's knots)
+and integrates the powers by 12-point Gauss-Legendre on each piece -- for an integrand analytic
+on the piece and varying by at most 0.5 rad of its fastest component, exact to rounding.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from . import _closed as CL
+from ._exact_loop import _fill_z, _taylor, pval_col
+from ._modes import STICK, build_mode, find_slot
+from ._poly import KMAX
+from .contracts import ExactRows
+
+SLOTS = 32
+
+
+@njit(cache=True)
+def _caches(em):
+    n = em.n
+    m = em.m
+    mm = max(m, 1)
+    nz = em.nz
+    ne = max(3 * m, 1)
+    return (np.zeros(SLOTS, np.int64), np.zeros((SLOTS, mm), np.int8),
+            np.full(SLOTS, -1, np.int64), np.zeros(1, np.int64), np.zeros((SLOTS, mm, nz)),
+            np.zeros((SLOTS, n, nz)), np.zeros((SLOTS, ne, nz)),
+            np.zeros((SLOTS, ne, 2), np.int64), np.zeros(SLOTS, np.int64),
+            np.zeros((SLOTS, mm, mm)))
+
+
+@njit(cache=True)
+def exact_rows(em, ki, ts, ys, modes):
+    """``ExactRows`` (work empty) at every row: u, u', accelerations, vrel, Ff."""
+    n = em.n
+    m = em.m
+    r = em.r
+    nz = em.nz
+    n2 = 2 * n
+    N = ts.size
+    keys, cm, used, clock, F, Acc, Ev, einfo, nev, Gi = _caches(em)
+    z = np.zeros(nz)
+    u = np.empty((N, r))
+    du = np.empty((N, r))
+    acc = np.empty((N, n))
+    vrel = np.empty((N, m))
+    Ff = np.empty((N, m))
+    mode = np.zeros(max(m, 1), np.int8)
+    prev = np.zeros(max(m, 1), np.int8)
+    slot = -1
+    for row in range(N):
+        _fill_z(ts[row], ys[row], n2, ki, z)
+        same = slot >= 0
+        for j in range(m):
+            mode[j] = modes[row, j]
+            same = same and mode[j] == prev[j]
+        if not same:  # modes hold over many rows: look the mode up only when it changes
+            slot, found = find_slot(mode, m, keys, cm, used, clock)
+            if not found:
+                build_mode(mode, em, slot, F, Acc, Ev, einfo, nev, Gi)
+            for j in range(m):
+                prev[j] = mode[j]
+        for i in range(r):
+            u[row, i] = z[n2 + i]
+            du[row, i] = z[n2 + r + i]
+        for i in range(n):
+            s = 0.0
+            for k in range(nz):
+                s += Acc[slot, i, k] * z[k]
+            acc[row, i] = s
+        for j in range(m):
+            f = 0.0
+            for k in range(nz):
+                f += F[slot, j, k] * z[k]
+            if mode[j] == STICK:
+                # a stick force is within its limit by construction and equals it at breakaway;
+                # clip the rounding (~1e-13 relative) so that |Ff| <= limit holds exactly
+                lim = 0.0
+                for k in range(nz):
+                    lim += em.Ls[j, k] * z[k]
+                lim = max(lim, 0.0)
+                f = min(max(f, -lim), lim)
+                vrel[row, j] = 0.0
+            else:
+                g = 0.0
+                for k in range(nz):
+                    g += em.Gz[j, k] * z[k]
+                vrel[row, j] = g
+            Ff[row, j] = f
+    return ExactRows(u, du, acc, vrel, Ff, np.zeros((0, 3)))
+
+
+@njit(cache=True)
+def _powers(em, z, slot, F, mode, out):
+    m = em.m
+    nz = z.size
+    p_in = 0.0
+    p_fr = 0.0
+    for j in range(m):
+        f = 0.0
+        vt = 0.0
+        g = 0.0
+        for k in range(nz):
+            f += F[slot, j, k] * z[k]
+            vt += em.Vf[j, k] * z[k]
+            g += em.Gz[j, k] * z[k]
+        p_in += f * vt
+        if mode[j] != STICK:
+            p_fr += f * g
+    for e in range(em.Tf.shape[0]):
+        a = 0.0
+        b = 0.0
+        for k in range(nz):
+            a += em.Tf[e, k] * z[k]
+            b += em.Tv[e, k] * z[k]
+        p_in += a * b
+    p_vi = 0.0
+    for d in range(em.Dv.shape[0]):
+        a = 0.0
+        for k in range(nz):
+            a += em.Dv[d, k] * z[k]
+        p_vi += em.cd[d] * a * a
+    out[0] = p_in
+    out[1] = p_fr
+    out[2] = p_vi
+
+
+@njit(cache=True)
+def exact_works(em, ki, ci, ts, ys, modes, t_span, gl_x, gl_w):
+    """Cumulative works (N, 3) in J: track, friction, viscous (module docstring)."""
+    n = em.n
+    m = em.m
+    nz = em.nz
+    n2 = 2 * n
+    N = ts.size
+    R = ci.R
+    nx = n2 + 1 + 4 * R
+    nsw = 2 * ci.om.size
+    ne = max(3 * m, 1)
+    keys, cm, used, clock, F, Acc, Ev, einfo, nev, Gi = _caches(em)
+    Ax = np.zeros((SLOTS, nx, nx))
+    Pi = np.zeros((SLOTS, n2, max(nsw, 1)))
+    Br = np.zeros((SLOTS, n2, max(nsw, 1)))
+    Ex = np.zeros((SLOTS, ne, nx))
+    Es = np.zeros((SLOTS, ne, max(nsw, 1)))
+    D2 = np.zeros((SLOTS, ne, nx))
+    M2h = np.zeros((SLOTS, ne))
+    Ah = np.zeros((SLOTS, ne))
+    rho = np.zeros(SLOTS)
+    hcell = np.zeros(SLOTS)
+    taylor_only = np.zeros(SLOTS, np.bool_)
+    works = np.zeros((N, 3))
+    z = np.zeros(nz)
+    x = np.zeros(nx)
+    X = np.zeros((KMAX, nx))
+    sv = np.zeros(max(nsw, 1))
+    sn = np.zeros(max(nsw, 1))
+    yq = np.zeros(n2)
+    pw = np.zeros(3)
+    mode = np.zeros(max(m, 1), np.int8)
+    for row in range(N - 1):
+        for c_ in range(3):
+            works[row + 1, c_] = works[row, c_]
+        ta = ts[row]
+        tb = ts[row + 1]
+        if not tb > ta:
+            continue
+        for j in range(m):
+            mode[j] = modes[row, j]
+        slot, found = find_slot(mode, m, keys, cm, used, clock)
+        if not found:
+            build_mode(mode, em, slot, F, Acc, Ev, einfo, nev, Gi)
+            CL.mode_closed(slot, em, ci, Acc, Ev, nev, Ax, Pi, Br, Ex, Es, D2, M2h, Ah, rho,
+                           hcell, taylor_only, t_span)
+        # the closed state at the row
+        CL.set_harmonics(ci.om, ta, sv)
+        for i in range(n2):
+            s = ys[row, i]
+            for k in range(nsw):
+                s -= Pi[slot, i, k] * sv[k]
+            x[i] = s
+        x[n2] = 1.0
+        CL.poly_state(ci, ta, x, n2)
+        t = ta
+        while t < tb:
+            te = min(tb, t + hcell[slot])
+            if R > 0:
+                te = min(te, CL.next_knot(ci, t))
+            h = te - t
+            K = _taylor(Ax, Br, slot, x, sv, ci.om, h, X, nx, n2, ci.om.size, taylor_only[slot])
+            for q in range(gl_x.size):
+                sq = 0.5 * (gl_x[q] + 1.0)
+                tq = t + sq * h
+                CL.set_harmonics(ci.om, tq, sn)
+                for i in range(n2):
+                    v = pval_col(X, K, i, sq)
+                    for k in range(nsw):
+                        v += Pi[slot, i, k] * sn[k]
+                    yq[i] = v
+                _fill_z(tq, yq, n2, ki, z)
+                _powers(em, z, slot, F, mode, pw)
+                for c_ in range(3):
+                    works[row + 1, c_] += 0.5 * h * gl_w[q] * pw[c_]
+            # on to the next piece: the state at its start (the generator exact at knots)
+            for i in range(nx):
+                x[i] = pval_col(X, K, i, 1.0)
+            t = te
+            CL.set_harmonics(ci.om, t, sv)
+            if R > 0:
+                CL.poly_state(ci, t, x, n2)
+    return works

@@ -1,0 +1,278 @@
+"""Small dense linear algebra for the compiled kernels (numba, ``cache=True``).
+
+Hand-written: the matrices are 2x2 ... 60x60 and called from inside event loops, where a BLAS or
+LAPACK call's overhead (and numba's array-expression temporaries) would dominate.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def matmul(A, B, C):
+    """``C = A @ B`` (C must not alias A or B)."""
+    n, k = A.shape
+    p = B.shape[1]
+    for i in range(n):
+        for j in range(p):
+            C[i, j] = 0.0
+        for l_ in range(k):
+            a = A[i, l_]
+            if a != 0.0:
+                for j in range(p):
+                    C[i, j] += a * B[l_, j]
+
+
+@njit(cache=True)
+def solve_multi(A, B, ns, nrhs):
+    """Solve ``A[:ns, :ns] X = B[:ns, :nrhs]`` in place (X in B; A is destroyed), Gaussian
+    elimination with partial pivoting. Returns the smallest |pivot| over the largest."""
+    big = 0.0
+    small = np.inf
+    for k in range(ns):
+        p = k
+        piv = abs(A[k, k])
+        for i in range(k + 1, ns):
+            if abs(A[i, k]) > piv:
+                piv = abs(A[i, k])
+                p = i
+        big = max(big, piv)
+        small = min(small, piv)
+        if piv == 0.0:
+            return 0.0
+        if p != k:
+            for j in range(ns):
+                tmp = A[k, j]
+                A[k, j] = A[p, j]
+                A[p, j] = tmp
+            for j in range(nrhs):
+                tmp = B[k, j]
+                B[k, j] = B[p, j]
+                B[p, j] = tmp
+        for i in range(k + 1, ns):
+            f = A[i, k] / A[k, k]
+            if f != 0.0:
+                for j in range(k, ns):
+                    A[i, j] -= f * A[k, j]
+                for j in range(nrhs):
+                    B[i, j] -= f * B[k, j]
+    for k in range(ns - 1, -1, -1):
+        for j in range(nrhs):
+            s = B[k, j]
+            for i in range(k + 1, ns):
+                s -= A[k, i] * B[i, j]
+            B[k, j] = s / A[k, k]
+    return small / big if big > 0.0 else 0.0
+
+
+@njit(cache=True)
+def csolve(A, b):
+    """Solve the complex system ``A x = b`` (copies; partial pivoting). Returns ``(x, rcond)``
+    with ``rcond`` the smallest |pivot| over the largest (0: singular)."""
+    n = A.shape[0]
+    M = A.copy()
+    x = b.copy()
+    big = 0.0
+    small = np.inf
+    for k in range(n):
+        p = k
+        piv = abs(M[k, k])
+        for i in range(k + 1, n):
+            if abs(M[i, k]) > piv:
+                piv = abs(M[i, k])
+                p = i
+        big = max(big, piv)
+        small = min(small, piv)
+        if piv == 0.0:
+            return x, 0.0
+        if p != k:
+            for j in range(n):
+                tmp = M[k, j]
+                M[k, j] = M[p, j]
+                M[p, j] = tmp
+            tmp = x[k]
+            x[k] = x[p]
+            x[p] = tmp
+        for i in range(k + 1, n):
+            f = M[i, k] / M[k, k]
+            if f != 0.0:
+                for j in range(k, n):
+                    M[i, j] -= f * M[k, j]
+                x[i] -= f * x[k]
+    for k in range(n - 1, -1, -1):
+        s = x[k]
+        for i in range(k + 1, n):
+            s -= M[k, i] * x[i]
+        x[k] = s / M[k, k]
+    return x, (small / big if big > 0.0 else 0.0)
+
+
+@njit(cache=True)
+def norm1(A):
+    n, p = A.shape
+    best = 0.0
+    for j in range(p):
+        s = 0.0
+        for i in range(n):
+            s += abs(A[i, j])
+        best = max(best, s)
+    return best
+
+
+# Higham (2005), "The scaling and squaring method for the matrix exponential revisited",
+# SIAM J. Matrix Anal. Appl. 26(4), 1179-1193: Table 2.3 (theta_m) and the Pade coefficients
+# b_j of the [m/m] approximants, m = 3, 5, 7, 9, 13 (the algorithm of scipy.linalg.expm before
+# its 2009 refinement).
+_THETA = np.array([1.495585217958292e-2, 2.539398330063230e-1, 9.504178996162932e-1,
+                   2.097847961257068e0, 5.371920351148152e0])
+_PADE = np.zeros((5, 14))
+_PADE[0, :4] = [120.0, 60.0, 12.0, 1.0]
+_PADE[1, :6] = [30240.0, 15120.0, 3360.0, 420.0, 30.0, 1.0]
+_PADE[2, :8] = [17297280.0, 8648640.0, 1995840.0, 277200.0, 25200.0, 1512.0, 56.0, 1.0]
+_PADE[3, :10] = [17643225600.0, 8821612800.0, 2075673600.0, 302702400.0, 30270240.0,
+                 2162160.0, 110880.0, 3960.0, 90.0, 1.0]
+_PADE[4, :14] = [64764752532480000.0, 32382376266240000.0, 7771770303897600.0,
+                 1187353796428800.0, 129060195264000.0, 10559470521600.0, 670442572800.0,
+                 33522128640.0, 1323241920.0, 40840800.0, 960960.0, 16380.0, 182.0, 1.0]
+
+
+@njit(cache=True)
+def expm(A):
+    """Matrix exponential by Pade approximation with scaling and squaring (Higham 2005).
+
+    The Pade degree m in {3, 5, 7, 9, 13} is the lowest whose ``theta_m`` bounds ``||A||_1``;
+    beyond ``theta_13`` the matrix is scaled by ``2^-s`` and the result squared ``s`` times.
+    Backward error ~ unit roundoff. Tested against ``scipy.linalg.expm``.
+    """
+    n = A.shape[0]
+    nrm = norm1(A)
+    s = 0
+    deg = 4
+    for i in range(4):
+        if nrm <= _THETA[i]:
+            deg = i
+            break
+    if deg == 4 and nrm > _THETA[4]:
+        s = max(0, int(math.ceil(math.log2(nrm / _THETA[4]))))
+    As = A * (2.0 ** -s)
+    A2 = np.empty((n, n))
+    matmul(As, As, A2)
+    b = _PADE[deg]
+    U = np.zeros((n, n))
+    V = np.zeros((n, n))
+    T = np.empty((n, n))
+    if deg < 4:
+        m = 2 * deg + 3
+        # U = A (b_m A^{m-1} + ... + b_1 I), V = b_{m-1} A^{m-1} + ... + b_0 I (even powers)
+        P = np.eye(n)  # A^(2k)
+        for k in range((m + 1) // 2):
+            for i in range(n):
+                for j in range(n):
+                    T[i, j] = b[2 * k + 1] * P[i, j]
+                    V[i, j] += b[2 * k] * P[i, j]
+                    U[i, j] += T[i, j]
+            if k + 1 < (m + 1) // 2:
+                matmul(P, A2, T)
+                P[:, :] = T
+        matmul(As, U, T)
+        U[:, :] = T
+    else:
+        A4 = np.empty((n, n))
+        A6 = np.empty((n, n))
+        matmul(A2, A2, A4)
+        matmul(A4, A2, A6)
+        # U = A [A6 (b13 A6 + b11 A4 + b9 A2) + b7 A6 + b5 A4 + b3 A2 + b1 I]
+        # V =    A6 (b12 A6 + b10 A4 + b8 A2) + b6 A6 + b4 A4 + b2 A2 + b0 I
+        W1 = b[13] * A6 + b[11] * A4 + b[9] * A2
+        matmul(A6, W1, T)
+        W = T + b[7] * A6 + b[5] * A4 + b[3] * A2
+        for i in range(n):
+            W[i, i] += b[1]
+        matmul(As, W, U)
+        Z1 = b[12] * A6 + b[10] * A4 + b[8] * A2
+        matmul(A6, Z1, T)
+        V = T + b[6] * A6 + b[4] * A4 + b[2] * A2
+        for i in range(n):
+            V[i, i] += b[0]
+    # (V - U) R = (V + U)
+    Q = V - U
+    R = V + U
+    solve_multi(Q, R, n, n)
+    for _ in range(s):
+        matmul(R, R, T)
+        R[:, :] = T
+    return R
+
+
+@njit(cache=True)
+def spectral_bound(A):
+    """An upper bound of the spectral radius: ``min_k ||A^k||_1^(1/k)``, k = 1, 2, 4, ..., 64.
+
+    Gelfand: every term bounds rho(A) and they converge to it; k = 64 limits the overestimate
+    for a non-normal matrix to ``kappa^(1/64)``. The powers are kept normalized (their log
+    scale tracked) so stiff systems cannot overflow.
+    """
+    n = A.shape[0]
+    nrm = norm1(A)
+    if nrm == 0.0:
+        return 0.0
+    P = A / nrm
+    logc = math.log(nrm)  # A^k = exp(logc) P, ||P||_1 = 1
+    best = nrm
+    T = np.empty((n, n))
+    k = 1.0
+    for _ in range(6):
+        matmul(P, P, T)
+        t = norm1(T)
+        k *= 2.0
+        if t == 0.0:
+            return 0.0  # nilpotent
+        logc = 2.0 * logc + math.log(t)
+        best = min(best, math.exp(logc / k))
+        for i in range(n):
+            for j in range(n):
+                P[i, j] = T[i, j] / t
+    return best
+
+
+@njit(cache=True)
+def weighted_pinv(G, S, ns, w):
+    """The weighted pseudo-inverse of the symmetric positive semi-definite ``G[S][:, S]``
+    (``ns`` indices ``S``): ``D (D G_SS D)^+ D`` with ``D = diag(sqrt(w_S))``, as an (ns, ns)
+    array, and its numerical rank.
+
+    For a consistent right-hand side ``c`` (in the range of G_SS), ``F = G_SS^+w c`` solves
+    ``G_SS F = c`` with the smallest ``sum F_j^2 / w_j``: with ``w`` the friction limits,
+    elements that lock the same motion (in parallel, or a redundant loop) share the force in
+    proportion to their limits. Eigenvalues below ``1e-11`` of the largest count as zero.
+    """
+    H = np.empty((ns, ns))
+    d = np.empty(ns)
+    for a in range(ns):
+        d[a] = math.sqrt(w[S[a]])
+    for a in range(ns):
+        for b in range(ns):
+            H[a, b] = d[a] * G[S[a], S[b]] * d[b]
+    lam, V = np.linalg.eigh(H)
+    top = 0.0
+    for a in range(ns):
+        top = max(top, abs(lam[a]))
+    cut = 1e-11 * top
+    P = np.zeros((ns, ns))
+    rank = 0
+    for k in range(ns):
+        if lam[k] > cut:
+            rank += 1
+            inv = 1.0 / lam[k]
+            for a in range(ns):
+                va = V[a, k] * inv
+                for b in range(ns):
+                    P[a, b] += va * V[b, k]
+    for a in range(ns):
+        for b in range(ns):
+            P[a, b] *= d[a] * d[b]
+    return P, rank

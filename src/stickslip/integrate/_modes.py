@@ -1,0 +1,377 @@
+"""Friction modes of the exact treatment: their rows, their selection, their cache (compiled).
+
+Every element is in one mode: stuck (0: ``vrel == 0``, its force from the stick condition),
+slipping (+1/-1: force ``+-Lk . z``) or lifted (2: normal force gone, no friction; only for
+load-dependent elements). In a mode every quantity is a row over ``z = [q, v, u, u', u'', 1]``
+(`ExactModel`), and so is every event function, which must stay > 0:
+
+    slipping j   ``s_j g_j``     -> 0: it comes to rest                      (`EV_ZERO`)
+                 ``N_j``         -> 0: it loses contact (load-dependent)     (`EV_LIFT`)
+    stuck j      ``Ls_j - F_j``  -> 0: its stick force reaches +limit        (`EV_UP`)
+                 ``Ls_j + F_j``  -> 0: ... reaches -limit                    (`EV_DOWN`)
+                 ``N_j``         -> 0: it loses contact (load-dependent)     (`EV_LIFT`)
+    lifted j     ``-N_j``        -> 0: it regains contact                    (`EV_CONTACT`)
+
+`select_modes` decides the modes at an event, jointly (``docs/exact.md``, "Mode selection");
+`build_mode` fills a cache slot with a mode's rows; `find_slot` looks a mode up (hashed, with
+the full mode vector compared, least recently used slot evicted).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ._box import box_solve
+from ._linalg import solve_multi, weighted_pinv
+
+STICK = 0
+LIFTED = 2
+
+EV_ZERO = 0
+EV_UP = 1
+EV_DOWN = -1
+EV_LIFT = 2
+EV_CONTACT = 3
+
+FIRED_NONE = 0
+FIRED_ZERO = 1
+FIRED_UP = 2
+FIRED_DOWN = 3
+FIRED_LIFT = 4
+FIRED_CONTACT = 5
+FIRED_TORN = 6  # a stuck element whose relative velocity an input's velocity jump tore loose
+FIRED_START = 7  # the initial selection: every element decided from the state alone
+
+EPS = 2.220446049250313e-16
+TOL_ULPS = 64.0  # a quantity within this many roundings of its components' scale is zero
+
+
+@njit(cache=True, inline="always")
+def rowdot(R, k, z):
+    s = 0.0
+    for i in range(z.size):
+        s += R[k, i] * z[i]
+    return s
+
+
+@njit(cache=True, inline="always")
+def rowscale(R, k, z):
+    """``sum_i |R[k, i] z_i|``: the size of the terms of ``R[k] . z`` (its rounding scale)."""
+    s = 0.0
+    for i in range(z.size):
+        s += abs(R[k, i] * z[i])
+    return s
+
+
+@njit(cache=True, inline="always")
+def slotdot(R, slot, k, z):
+    s = 0.0
+    for i in range(z.size):
+        s += R[slot, k, i] * z[i]
+    return s
+
+
+@njit(cache=True, inline="always")
+def slotscale(R, slot, k, z):
+    s = 0.0
+    for i in range(z.size):
+        s += abs(R[slot, k, i] * z[i])
+    return s
+
+
+def new_cache(n, m, nz, slots):
+    """The per-run mode cache (plain arrays, see `build_mode` for their meaning)."""
+    mm = max(m, 1)
+    ne = max(3 * m, 1)
+    return (np.zeros(slots, np.int64), np.zeros((slots, mm), np.int8),
+            np.full(slots, -1, np.int64), np.zeros((slots, mm, nz)), np.zeros((slots, n, nz)),
+            np.zeros((slots, ne, nz)), np.zeros((slots, ne, 2), np.int64),
+            np.zeros(slots, np.int64), np.zeros((slots, mm, mm)))
+
+
+@njit(cache=True)
+def mode_hash(mode, m):
+    h = np.int64(1469598103934665603)  # FNV-1a over the mode values
+    for j in range(m):
+        h = (h ^ np.int64(mode[j] + 3)) * np.int64(1099511628211)
+    return h
+
+
+@njit(cache=True)
+def find_slot(mode, m, keys, modes, used, clock):
+    """``(slot, found)``: the slot holding ``mode``, or the least recently used one (to be
+    rebuilt). ``used[s] < 0`` marks an empty slot; ``clock[0]`` counts lookups (LRU stamps)."""
+    h = mode_hash(mode, m)
+    clock[0] += 1
+    oldest = 0
+    for s in range(keys.size):
+        if used[s] >= 0 and keys[s] == h:
+            same = True
+            for j in range(m):
+                if modes[s, j] != mode[j]:
+                    same = False
+                    break
+            if same:
+                used[s] = clock[0]
+                return s, True
+        if used[s] < used[oldest]:
+            oldest = s
+    keys[oldest] = h
+    for j in range(m):
+        modes[oldest, j] = mode[j]
+    used[oldest] = clock[0]
+    return oldest, False
+
+
+@njit(cache=True)
+def build_mode(mode, em, slot, F, Acc, Ev, einfo, nev, Gi):
+    """Fill slot ``slot`` with mode ``mode``'s rows over z.
+
+    ``F[slot]`` (m, nz): each element's friction force -- ``s_j Lk_j`` slipping, 0 lifted, and
+    for the stuck set S the forces ``F_S = G_SS^-1 (C0_S - G_SN F_N)`` that keep ``g_S' = 0``
+    (the weighted pseudo-inverse where stuck elements lock the same motion twice, see
+    `weighted_pinv`); ``Acc[slot]`` (n, nz): accelerations ``A0 - Wm F``; ``Ev[slot]``,
+    ``einfo[slot]`` (element, type), ``nev[slot]``: the event functions; ``Gi[slot]``: the
+    (pseudo-)inverse of ``G_SS`` embedded in (m, m), for the projection onto ``g_S = 0``.
+    """
+    n = em.n
+    m = em.m
+    nz = em.nz
+    S = np.empty(max(m, 1), np.int64)
+    ns = 0
+    for j in range(m):
+        for k in range(nz):
+            F[slot, j, k] = 0.0
+        if mode[j] == STICK:
+            S[ns] = j
+            ns += 1
+        elif mode[j] != LIFTED:
+            for k in range(nz):
+                F[slot, j, k] = mode[j] * em.Lk[j, k]
+    for a in range(m):
+        for b in range(m):
+            Gi[slot, a, b] = 0.0
+    if ns > 0:
+        rhs = np.empty((ns, nz + ns))
+        for a in range(ns):
+            ja = S[a]
+            for k in range(nz):
+                s = em.C0[ja, k]
+                for jb in range(m):
+                    if mode[jb] != STICK:
+                        s -= em.G[ja, jb] * F[slot, jb, k]
+                rhs[a, k] = s
+            for b in range(ns):
+                rhs[a, nz + b] = 1.0 if a == b else 0.0
+        Gss = np.empty((ns, ns))
+        for a in range(ns):
+            for b in range(ns):
+                Gss[a, b] = em.G[S[a], S[b]]
+        work = rhs.copy()
+        if solve_multi(Gss, work, ns, nz + ns) > 1e-10:
+            for a in range(ns):
+                for k in range(nz):
+                    F[slot, S[a], k] = work[a, k]
+                for b in range(ns):
+                    Gi[slot, S[a], S[b]] = work[a, nz + b]
+        else:  # dependent stuck elements: the weighted minimum-norm forces
+            P, rank = weighted_pinv(em.G, S, ns, em.wgt)
+            for a in range(ns):
+                for k in range(nz):
+                    s = 0.0
+                    for b in range(ns):
+                        s += P[a, b] * rhs[b, k]
+                    F[slot, S[a], k] = s
+                for b in range(ns):
+                    Gi[slot, S[a], S[b]] = P[a, b]
+    for i in range(n):
+        for k in range(nz):
+            s = em.A0[i, k]
+            for j in range(m):
+                s -= em.Wm[i, j] * F[slot, j, k]
+            Acc[slot, i, k] = s
+    ne = 0
+    for j in range(m):
+        if mode[j] != STICK and mode[j] != LIFTED and ns > 0:
+            # an element the stuck ones lock (its relative motion is theirs: the Schur
+            # complement G_jj - G_jS G_SS^-1 G_Sj vanishes) slips at zero velocity -- a
+            # redundant lock's element holding its limit force; no event of its own
+            sc = em.G[j, j]
+            for a in range(ns):
+                for b in range(ns):
+                    sc -= em.G[j, S[a]] * Gi[slot, S[a], S[b]] * em.G[S[b], j]
+            if sc <= 1e-9 * em.G[j, j]:
+                continue
+        if mode[j] == LIFTED:
+            for k in range(nz):
+                Ev[slot, ne, k] = -em.Nz[j, k]
+            einfo[slot, ne, 0] = j
+            einfo[slot, ne, 1] = EV_CONTACT
+            ne += 1
+            continue
+        if mode[j] != STICK:
+            for k in range(nz):
+                Ev[slot, ne, k] = mode[j] * em.Gz[j, k]
+            einfo[slot, ne, 0] = j
+            einfo[slot, ne, 1] = EV_ZERO
+            ne += 1
+        else:
+            for sg in (1, -1):
+                for k in range(nz):
+                    Ev[slot, ne, k] = em.Ls[j, k] - sg * F[slot, j, k]
+                einfo[slot, ne, 0] = j
+                einfo[slot, ne, 1] = sg  # EV_UP = 1, EV_DOWN = -1
+                ne += 1
+        if em.load[j] != 0:
+            for k in range(nz):
+                Ev[slot, ne, k] = em.Nz[j, k]
+            einfo[slot, ne, 0] = j
+            einfo[slot, ne, 1] = EV_LIFT
+            ne += 1
+    nev[slot] = ne
+
+
+@njit(cache=True)
+def select_modes(z, mode_old, fired, em, mode_new, fb, ib, Gw, Fw, aw):
+    """The modes after an event (or at the start), decided jointly.
+
+    * A lifted element stays lifted unless it regains contact; one that loses contact lifts.
+    * An element whose stick force reached a limit (fired up/down) slips that way (at that
+      instant stick and slip are both consistent; the force is growing past the limit).
+    * A slipping element that did not come to rest keeps slipping; a stuck one that did not
+      fire stays at rest (its relative velocity is zero up to the propagator's drift). At the
+      start (``FIRED_START``), or where an input's velocity jump tore a stuck element loose
+      (``FIRED_TORN``), an element with a relative velocity beyond rounding slips in its
+      direction.
+    * The others are at rest: the box problem over them -- the slipping ones exerting their
+      *kinetic* forces, the resting ones bounded by their *static* limits -- gives their stick
+      forces. If some sit at their limit with the relative acceleration pointing out, the one
+      accelerating fastest breaks away (it would leave a Karnopp band first), slips with its
+      kinetic force, and the rest is decided again -- until none breaks away. So a neighbour
+      held at its limit only by an element's static force stays stuck when that element slips
+      at its lower kinetic force: Karnopp (eta -> 0) converges to this rule.
+
+    Writes ``mode_new``; returns the number of box solves, or -1 if one failed.
+    """
+    m = em.m
+    for j in range(m):
+        g = rowdot(em.Gz, j, z)
+        tol = TOL_ULPS * EPS * rowscale(em.Gz, j, z)
+        nrm = rowdot(em.Nz, j, z)
+        if em.load[j] != 0 and (fired[j] == FIRED_LIFT or (
+                mode_old[j] == LIFTED and fired[j] != FIRED_CONTACT)
+                or nrm < -TOL_ULPS * EPS * rowscale(em.Nz, j, z)):
+            mode_new[j] = LIFTED
+        elif fired[j] == FIRED_UP:
+            mode_new[j] = 1
+        elif fired[j] == FIRED_DOWN:
+            mode_new[j] = -1
+        elif fired[j] == FIRED_START or fired[j] == FIRED_TORN or mode_old[j] == LIFTED:
+            mode_new[j] = STICK if abs(g) <= tol else (1 if g > 0.0 else -1)
+        elif fired[j] == FIRED_NONE and mode_old[j] != STICK:
+            mode_new[j] = mode_old[j]
+        else:
+            mode_new[j] = STICK
+    nsolve = 0
+    for _ in range(m + 1):
+        ns = 0
+        for j in range(m):
+            if mode_new[j] == STICK or mode_new[j] == LIFTED:
+                Fw[j] = 0.0
+            else:
+                Fw[j] = mode_new[j] * max(rowdot(em.Lk, j, z), 0.0)
+        cmax = 0.0
+        for j in range(m):
+            if mode_new[j] == STICK:
+                c = rowdot(em.C0, j, z)
+                cmax = max(cmax, rowscale(em.C0, j, z))
+                for i in range(m):
+                    c -= em.G[j, i] * Fw[i]
+                    cmax = max(cmax, abs(em.G[j, i] * Fw[i]))
+                ib[0, ns] = j
+                fb[0, ns] = c
+                fb[1, ns] = max(rowdot(em.Ls, j, z), 0.0)
+                ns += 1
+        if ns == 0:
+            break
+        it = box_solve(em.G, ns, fb, ib, Gw)
+        nsolve += 1
+        if it < 0:
+            return -1
+        # the relative accelerations of the resting elements with these forces
+        best = -1
+        amax = 0.0
+        atol = TOL_ULPS * EPS * (cmax + 1e-300)
+        for a in range(ns):
+            j = ib[0, a]
+            acc = fb[0, a]
+            for b in range(ns):
+                acc -= em.G[j, ib[0, b]] * fb[2, b]
+            aw[a] = acc
+            f = fb[2, a]
+            lim = fb[1, a]
+            if lim <= 0.0 or abs(f) >= lim * (1.0 - 1e-14):
+                out = acc if f >= 0.0 else -acc
+                if lim <= 0.0:
+                    out = abs(acc)
+                if out > atol and out > amax:
+                    amax = out
+                    best = a
+        if best < 0:
+            break
+        j = ib[0, best]
+        if fb[1, best] <= 0.0:
+            mode_new[j] = 1 if aw[best] > 0.0 else -1
+        else:
+            mode_new[j] = 1 if fb[2, best] > 0.0 else -1
+    return nsolve
+
+
+@njit(cache=True)
+def project(z, slot, mode, em, Gi, gw):
+    """Put the state exactly on the stick manifold: ``v -= M^-1 Wf_S G_SS^-1 g_S`` (the
+    smallest change in the kinetic metric; g_S is at rounding level after a located event).
+    Writes ``z[n:2n]``; returns the largest velocity change."""
+    n = em.n
+    m = em.m
+    any_stuck = False
+    for j in range(m):
+        gw[j] = 0.0
+        if mode[j] == STICK:
+            any_stuck = True
+            gw[j] = rowdot(em.Gz, j, z)
+    if not any_stuck:
+        return 0.0
+    big = 0.0
+    for i in range(n):
+        dv = 0.0
+        for j in range(m):
+            if mode[j] == STICK:
+                lam = 0.0
+                for k in range(m):
+                    lam += Gi[slot, j, k] * gw[k]
+                dv += em.Wm[i, j] * lam
+        z[n + i] -= dv
+        big = max(big, abs(dv))
+    return big
+
+
+@njit(cache=True)
+def fired_flag(etype):
+    """The per-element flag for an event function of type ``etype`` that fired."""
+    if etype == EV_ZERO:
+        return FIRED_ZERO
+    if etype == EV_UP:
+        return FIRED_UP
+    if etype == EV_DOWN:
+        return FIRED_DOWN
+    if etype == EV_LIFT:
+        return FIRED_LIFT
+    return FIRED_CONTACT
+
+
+@njit(cache=True)
+def zero_tolerance(scale):
+    return TOL_ULPS * EPS * scale + 1e-300
+

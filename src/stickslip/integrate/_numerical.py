@@ -1,0 +1,389 @@
+"""Numerical propagation between events: DOP853 with dense output (compiled).
+
+The exact treatment's cross-check (``Exact(propagation="numerical")``) and the propagator for
+what has no closed form. In a mode the right-hand side is ``y' = [v, Acc z(t, y)]`` (the mode's
+rows over ``z``); scipy's DOP853 (Hairer's dop853.f) with its step control, step for step, projected back onto the stuck
+elements' constraints after every step; every
+event function is sampled at 8 points of each step's 7th-order dense output, a sign change (or a
+sampled minimum near zero, searched by golden section) is refined by regula falsi to 1e-14 s. A
+function at zero when the mode starts (the root the restart sits on) is deflated: its samples
+are divided by the cell fraction, so the search looks for the next root. Not a guarantee like
+the closed form's: numerical, to its tolerances.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import namedtuple
+
+import numpy as np
+from numba import njit
+
+from ..codes import MAX_STEPS, STEP_TOO_SMALL, SUCCESS
+from ._inputs import input_eval
+from ._modes import project
+from ._rk import initial_step, initial_step_h0, step_factor
+
+Tableau = namedtuple("Tableau", ["A", "B", "C", "E3", "E5", "D"])
+Workspace = namedtuple("Workspace", ["K", "ytmp", "ynew", "yold", "Fd", "wtmp", "smp", "zw"])
+
+
+def dop853_tableau() -> Tableau:
+    """scipy's DOP853 coefficients (Hairer's dop853.f): ``A`` (16, 16) including the three
+    extra stages of the dense output, ``B`` (12), ``C`` (16), ``E3``/``E5`` (13), ``D`` (4, 16)."""
+    from scipy.integrate._ivp import dop853_coefficients as dc
+
+    c = lambda a: np.array(a, dtype=float, order="C")  # noqa: E731
+    return Tableau(c(dc.A), c(dc.B), c(dc.C[:dc.N_STAGES_EXTENDED]), c(dc.E3), c(dc.E5),
+                   c(dc.D))
+
+
+@njit(cache=True)
+def empty_tableau():
+    z1 = np.zeros(1)
+    return Tableau(np.zeros((1, 1)), z1, z1, z1, z1, np.zeros((1, 1)))
+
+
+@njit(cache=True)
+def stages(tab):
+    return tab.B.size
+
+
+@njit(cache=True)
+def new_workspace(n2, nst, ne, tab):
+    nK = max(tab.A.shape[0], nst + 1)
+    return Workspace(np.zeros((nK, n2)), np.zeros(n2), np.zeros(n2), np.zeros(n2),
+                     np.zeros((7, n2)), np.zeros(n2), np.zeros((max(ne, 1), 9)), np.zeros(1))
+
+
+@njit(cache=True, inline="always")
+def _z(t, y, n2, ki, z):
+    for i in range(n2):
+        z[i] = y[i]
+    input_eval(ki.harm, ki.knots, ki.coef, ki.delays, t, z, n2)
+    z[z.size - 1] = 1.0
+
+
+@njit(cache=True)
+def _rhs(t, y, slot, Acc, n, ki, z, out, row):
+    _z(t, y, 2 * n, ki, z)
+    for i in range(n):
+        out[row, i] = y[n + i]
+        s = 0.0
+        for k in range(z.size):
+            s += Acc[slot, i, k] * z[k]
+        out[row, n + i] = s
+
+
+@njit(cache=True)
+def _dense(Fd, y_old, sig, out):
+    """DOP853's 7th-order interpolant (scipy ``Dop853DenseOutput``) at the step fraction sig."""
+    ny = y_old.size
+    for i in range(ny):
+        v = 0.0
+        for r in range(Fd.shape[0] - 1, -1, -1):
+            v += Fd[r, i]
+            if (Fd.shape[0] - 1 - r) % 2 == 0:
+                v *= sig
+            else:
+                v *= 1.0 - sig
+        out[i] = v + y_old[i]
+
+
+@njit(cache=True)
+def _g(t, y, slot, e, Ev, n2, ki, z):
+    _z(t, y, n2, ki, z)
+    s = 0.0
+    for k in range(z.size):
+        s += Ev[slot, e, k] * z[k]
+    return s
+
+
+@njit(cache=True)
+def _gd(Fd, yold, t, h, sig, slot, e, Ev, n2, ki, z, w, deflate):
+    """Event function e on the dense output at the step fraction sig (divided by sig when
+    deflated)."""
+    _dense(Fd, yold, sig, w)
+    v = _g(t + sig * h, w, slot, e, Ev, n2, ki, z)
+    return v / sig if deflate else v
+
+
+@njit(cache=True)
+def _root(Fd, yold, t, h, slot, e, Ev, n2, ki, z, w, deflate, lo, hi, flo, fhi):
+    """Root in [lo, hi] (``flo > 0 >= fhi``): regula falsi (Illinois), bisection safeguard,
+    to 1e-14 s."""
+    side = 0
+    for _ in range(200):
+        if (hi - lo) * h <= 1e-14:
+            break
+        s = hi - fhi * (hi - lo) / (fhi - flo) if fhi != flo else 0.5 * (lo + hi)
+        if not (lo < s < hi):
+            s = 0.5 * (lo + hi)
+        f = _gd(Fd, yold, t, h, s, slot, e, Ev, n2, ki, z, w, deflate)
+        if f > 0.0:
+            lo = s
+            flo = f
+            if side == -1:
+                fhi *= 0.5
+            side = -1
+        else:
+            hi = s
+            fhi = f
+            if side == 1:
+                flo *= 0.5
+            side = 1
+        if f == 0.0:
+            return s
+    return hi
+
+
+@njit(cache=True)
+def advance(em, ki, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slot, F, Acc, Ev,
+            einfo, nev, Gi, rtol, atol, hmax, tab, nw, z, ga, gtol, za, kz, fire, ts, ys, ms,
+            isev, nrow, kg, counters):
+    """DOP853 in the mode of ``slot`` from (t, y) to the first event or t1. Returns
+    ``(status, t, nrow, kg, have_event)`` with y and ``fire`` set at the event."""
+    n = em.n
+    m = em.m
+    n2 = 2 * n
+    ne = nev[slot]
+    RA, RB, RC, RE3, RE5, RD = tab.A, tab.B, tab.C, tab.E3, tab.E5, tab.D
+    nst = RB.size
+    K = nw.K
+    ytmp, ynew, yold, Fd, wtmp, smp = nw.ytmp, nw.ynew, nw.yold, nw.Fd, nw.wtmp, nw.smp
+    # event functions at the start; a function at zero is unarmed (its root is here)
+    for e in range(ne):
+        v = 0.0
+        sc = 0.0
+        _z(t, y, n2, ki, z)
+        for k in range(z.size):
+            v += Ev[slot, e, k] * z[k]
+            sc += abs(Ev[slot, e, k] * z[k])
+        ga[e] = v
+        gtol[e] = 64.0 * 2.220446049250313e-16 * sc + 1e-300
+        za[e] = 2 if kz[e] else (1 if abs(v) <= gtol[e] else 0)
+    _rhs(t, y, slot, Acc, n, ki, z, K, 0)
+    counters[2] += 1
+    # scipy select_initial_step
+    d0 = 0.0
+    d1 = 0.0
+    for i in range(n2):
+        sc = atol + abs(y[i]) * rtol
+        d0 += (y[i] / sc) ** 2
+        d1 += (K[0, i] / sc) ** 2
+    d0 = math.sqrt(d0 / n2)
+    d1 = math.sqrt(d1 / n2)
+    h0 = initial_step_h0(d0, d1, t1 - t)
+    for i in range(n2):
+        ytmp[i] = y[i] + h0 * K[0, i]
+    _rhs(t + h0, ytmp, slot, Acc, n, ki, z, K, 1)
+    counters[2] += 1
+    d2 = 0.0
+    for i in range(n2):
+        sc = atol + abs(y[i]) * rtol
+        d2 += ((K[1, i] - K[0, i]) / sc) ** 2
+    d2 = math.sqrt(d2 / n2) / h0
+    # a step below 1/2 rad of the fastest mode (hmax), so that 8 samples resolve the functions
+    max_step = min(hmax, t1 - t0)
+    h_abs = initial_step(h0, d1, d2, 7, t1 - t, max_step)
+    exponent = -1.0 / 8.0
+    n_steps = counters[0]
+    first = True
+    gw = np.zeros(max(em.m, 1))
+    stuck = False
+    for j in range(em.m):
+        stuck = stuck or mode[j] == 0
+    while t < t1:
+        if n_steps >= max_cells:
+            counters[0] = n_steps
+            return MAX_STEPS, t, nrow, kg, False
+        min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
+        if h_abs > max_step:
+            h_abs = max_step
+        elif h_abs < min_step:
+            h_abs = min_step
+        rejected = False
+        while True:
+            if h_abs < min_step:
+                counters[0] = n_steps
+                return STEP_TOO_SMALL, t, nrow, kg, False
+            t_new = min(t + h_abs, t1)
+            h = t_new - t
+            h_abs = h
+            for s in range(1, nst):
+                for i in range(n2):
+                    acc = 0.0
+                    for j in range(s):
+                        acc += RA[s, j] * K[j, i]
+                    ytmp[i] = y[i] + h * acc
+                _rhs(t + RC[s] * h, ytmp, slot, Acc, n, ki, z, K, s)
+            for i in range(n2):
+                acc = 0.0
+                for j in range(nst):
+                    acc += RB[j] * K[j, i]
+                ynew[i] = y[i] + h * acc
+            _rhs(t + h, ynew, slot, Acc, n, ki, z, K, nst)
+            counters[2] += nst
+            e5 = 0.0
+            e3 = 0.0
+            for i in range(n2):
+                sc = atol + max(abs(y[i]), abs(ynew[i])) * rtol
+                a5 = 0.0
+                a3 = 0.0
+                for j in range(nst + 1):
+                    a5 += RE5[j] * K[j, i]
+                    a3 += RE3[j] * K[j, i]
+                e5 += (a5 / sc) ** 2
+                e3 += (a3 / sc) ** 2
+            if e5 == 0.0 and e3 == 0.0:
+                error_norm = 0.0
+            else:
+                error_norm = h * e5 / math.sqrt((e5 + 0.01 * e3) * n2)
+            h_abs *= step_factor(error_norm, exponent, rejected)
+            if error_norm < 1.0:
+                break
+            rejected = True
+            counters[1] += 1
+        n_steps += 1
+        # dense output (scipy DOP853._dense_output_impl)
+        for s in range(nst + 1, RA.shape[0]):
+            for i in range(n2):
+                acc = 0.0
+                for j in range(s):
+                    acc += RA[s, j] * K[j, i]
+                ytmp[i] = y[i] + h * acc
+            _rhs(t + RC[s] * h, ytmp, slot, Acc, n, ki, z, K, s)
+        counters[2] += RA.shape[0] - nst - 1
+        for i in range(n2):
+            yold[i] = y[i]
+            dy = ynew[i] - y[i]
+            Fd[0, i] = dy
+            Fd[1, i] = h * K[0, i] - dy
+            Fd[2, i] = 2.0 * dy - h * (K[nst, i] + K[0, i])
+            for rr in range(4):
+                acc = 0.0
+                for j in range(RA.shape[0]):
+                    acc += RD[rr, j] * K[j, i]
+                Fd[3 + rr, i] = h * acc
+        # events: every function sampled at 8 points of the step
+        sig = -1.0
+        for e in range(ne):
+            # a function at zero when the mode starts is unarmed: it fires only if it goes
+            # clearly negative (the mode chosen was wrong), and is armed once it has risen
+            # above its tolerance -- numerical samples cannot resolve a deflated root
+            smp[e, 0] = ga[e]
+            for q in range(1, 9):
+                smp[e, q] = _gd(Fd, yold, t, h, q / 8.0, slot, e, Ev, n2, ki, z, wtmp, False)
+            for q in range(1, 9):
+                if za[e] > 0:
+                    if smp[e, q] > gtol[e]:
+                        za[e] = 0  # armed from this sample on
+                    elif smp[e, q] < -1e3 * gtol[e]:
+                        rt = _root(Fd, yold, t, h, slot, e, Ev, n2, ki, z, wtmp, False,
+                                   (q - 1) / 8.0, q / 8.0, max(smp[e, q - 1], 1e-300),
+                                   smp[e, q])
+                        if sig < 0.0 or rt < sig:
+                            sig = rt
+                        break
+                    continue
+                if smp[e, q] <= 0.0:
+                    rt = _root(Fd, yold, t, h, slot, e, Ev, n2, ki, z, wtmp, False,
+                               (q - 1) / 8.0, q / 8.0, smp[e, q - 1], smp[e, q])
+                    if sig < 0.0 or rt < sig:
+                        sig = rt
+                    break
+            else:
+                # a sampled minimum near zero: golden-section search for a dip below it
+                qm = 1
+                for q in range(1, 8):
+                    if smp[e, q] < smp[e, qm]:
+                        qm = q
+                scale = 0.0
+                for q in range(9):
+                    scale = max(scale, abs(smp[e, q]))
+                if za[e] == 0 and smp[e, qm] < smp[e, qm - 1] and smp[e, qm] < smp[e, qm + 1] \
+                        and smp[e, qm] < 1e-2 * scale:
+                    a_ = (qm - 1) / 8.0
+                    b_ = (qm + 1) / 8.0
+                    gr = 0.6180339887498949
+                    c_ = b_ - gr * (b_ - a_)
+                    d_ = a_ + gr * (b_ - a_)
+                    fmin = smp[e, qm]
+                    smin = qm / 8.0
+                    for _ in range(60):
+                        fc = _gd(Fd, yold, t, h, c_, slot, e, Ev, n2, ki, z, wtmp, False)
+                        fd_ = _gd(Fd, yold, t, h, d_, slot, e, Ev, n2, ki, z, wtmp, False)
+                        if fc < fd_:
+                            b_ = d_
+                            if fc < fmin:
+                                fmin = fc
+                                smin = c_
+                        else:
+                            a_ = c_
+                            if fd_ < fmin:
+                                fmin = fd_
+                                smin = d_
+                        if fmin <= 0.0 or (b_ - a_) * h < 1e-12:
+                            break
+                        c_ = b_ - gr * (b_ - a_)
+                        d_ = a_ + gr * (b_ - a_)
+                    if fmin <= 0.0:
+                        rt = _root(Fd, yold, t, h, slot, e, Ev, n2, ki, z, wtmp, False,
+                                   (qm - 1) / 8.0, smin, smp[e, qm - 1], fmin)
+                        if sig < 0.0 or rt < sig:
+                            sig = rt
+        te = t_new if sig < 0.0 else min(t + sig * h, t_new)
+        # output rows up to te
+        if record:
+            while kg <= nint:
+                tg = t1 if kg >= nint else t0 + kg * dt_out
+                if tg > te or (sig >= 0.0 and tg >= te):
+                    break
+                if tg >= t_new:
+                    for i in range(n2):
+                        ys[nrow, i] = ynew[i]
+                else:
+                    _dense(Fd, yold, (tg - t) / h, wtmp)
+                    for i in range(n2):
+                        ys[nrow, i] = wtmp[i]
+                ts[nrow] = tg
+                for j in range(m):
+                    ms[nrow, j] = mode[j]
+                isev[nrow] = False
+                nrow += 1
+                kg += 1
+        if sig < 0.0:
+            t = t_new
+            for i in range(n2):
+                y[i] = ynew[i]
+                K[0, i] = K[nst, i]
+            for e in range(ne):
+                ga[e] = smp[e, 8]
+            first = False
+            if stuck:
+                # back onto g_S = 0 (the integrator drifts off at its tolerance), and f again
+                _z(t, y, n2, ki, z)
+                project(z, slot, mode, em, Gi, gw)
+                for i in range(n2):
+                    y[i] = z[i]
+                _rhs(t, y, slot, Acc, n, ki, z, K, 0)
+                counters[2] += 1
+            continue
+        # an event at te: the state, and the functions firing with it (within 1e-11 s)
+        if te >= t_new:
+            for i in range(n2):
+                wtmp[i] = ynew[i]
+        else:
+            _dense(Fd, yold, sig, wtmp)
+        s2 = min(1.0, sig + 1e-11 / h)
+        for e in range(ne):
+            v = _g(te, wtmp, slot, e, Ev, n2, ki, z)
+            v2 = _gd(Fd, yold, t, h, s2, slot, e, Ev, n2, ki, z, ytmp, False)
+            tol = 1e3 * gtol[e]
+            fire[e] = (v <= tol or v2 <= 0.0) if za[e] == 0 else v < -tol
+        for i in range(n2):
+            y[i] = wtmp[i]
+        counters[0] = n_steps
+        return SUCCESS, te, nrow, kg, True
+    counters[0] = n_steps
+    return SUCCESS, t, nrow, kg, False

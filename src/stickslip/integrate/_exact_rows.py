@@ -15,26 +15,10 @@ import numpy as np
 from numba import njit
 
 from . import _closed as CL
-from ._exact_loop import _fill_z, _taylor, pval_col
-from ._modes import STICK, build_mode, find_slot
-from ._poly import KMAX
+from ._modes import STICK, build_mode, fill_z, find_slot, new_mode_cache
 from .contracts import ExactRows
 
 SLOTS = 32
-
-
-@njit(cache=True)
-def _caches(em):
-    n = em.n
-    m = em.m
-    mm = max(m, 1)
-    nz = em.nz
-    ne = max(3 * m, 1)
-    return (np.zeros(SLOTS, np.int64), np.zeros((SLOTS, mm), np.int8),
-            np.full(SLOTS, -1, np.int64), np.zeros(1, np.int64), np.zeros((SLOTS, mm, nz)),
-            np.zeros((SLOTS, n, nz)), np.zeros((SLOTS, ne, nz)),
-            np.zeros((SLOTS, ne, 2), np.int64), np.zeros(SLOTS, np.int64),
-            np.zeros((SLOTS, mm, mm)))
 
 
 @njit(cache=True)
@@ -46,7 +30,8 @@ def exact_rows(em, ki, ts, ys, modes):
     nz = em.nz
     n2 = 2 * n
     N = ts.size
-    keys, cm, used, clock, F, Acc, Ev, einfo, nev, Gi = _caches(em)
+    mc = new_mode_cache(n, m, nz, SLOTS)
+    F, Acc = mc.F, mc.Acc
     z = np.zeros(nz)
     u = np.empty((N, r))
     du = np.empty((N, r))
@@ -57,15 +42,15 @@ def exact_rows(em, ki, ts, ys, modes):
     prev = np.zeros(max(m, 1), np.int8)
     slot = -1
     for row in range(N):
-        _fill_z(ts[row], ys[row], n2, ki, z)
+        fill_z(ts[row], ys[row], n2, ki, z)
         same = slot >= 0
         for j in range(m):
             mode[j] = modes[row, j]
             same = same and mode[j] == prev[j]
         if not same:  # modes hold over many rows: look the mode up only when it changes
-            slot, found = find_slot(mode, m, keys, cm, used, clock)
+            slot, found = find_slot(mode, m, mc)
             if not found:
-                build_mode(mode, em, slot, F, Acc, Ev, einfo, nev, Gi)
+                build_mode(mode, em, slot, mc)
             for j in range(m):
                 prev[j] = mode[j]
         for i in range(r):
@@ -145,22 +130,12 @@ def exact_works(em, ki, ci, ts, ys, modes, t_span, gl_x, gl_w):
     nx = n2 + 1 + 4 * R
     nsw = 2 * ci.om.size
     ne = max(3 * m, 1)
-    keys, cm, used, clock, F, Acc, Ev, einfo, nev, Gi = _caches(em)
-    Ax = np.zeros((SLOTS, nx, nx))
-    Pi = np.zeros((SLOTS, n2, max(nsw, 1)))
-    Br = np.zeros((SLOTS, n2, max(nsw, 1)))
-    Ex = np.zeros((SLOTS, ne, nx))
-    Es = np.zeros((SLOTS, ne, max(nsw, 1)))
-    D2 = np.zeros((SLOTS, ne, nx))
-    M2h = np.zeros((SLOTS, ne))
-    Ah = np.zeros((SLOTS, ne))
-    rho = np.zeros(SLOTS)
-    hcell = np.zeros(SLOTS)
-    taylor_only = np.zeros(SLOTS, np.bool_)
+    mc = new_mode_cache(n, m, nz, SLOTS)
+    cc = CL.new_closed_cache(SLOTS, 1, nx, n2, ci.om.size, ne, 1)
     works = np.zeros((N, 3))
     z = np.zeros(nz)
     x = np.zeros(nx)
-    X = np.zeros((KMAX, nx))
+    X = np.zeros((CL.KMAX, nx))
     sv = np.zeros(max(nsw, 1))
     sn = np.zeros(max(nsw, 1))
     yq = np.zeros(n2)
@@ -175,43 +150,42 @@ def exact_works(em, ki, ci, ts, ys, modes, t_span, gl_x, gl_w):
             continue
         for j in range(m):
             mode[j] = modes[row, j]
-        slot, found = find_slot(mode, m, keys, cm, used, clock)
+        slot, found = find_slot(mode, m, mc)
         if not found:
-            build_mode(mode, em, slot, F, Acc, Ev, einfo, nev, Gi)
-            CL.mode_closed(slot, em, ci, Acc, Ev, nev, Ax, Pi, Br, Ex, Es, D2, M2h, Ah, rho,
-                           hcell, taylor_only, t_span)
+            build_mode(mode, em, slot, mc)
+            CL.mode_closed(slot, em, ci, mc, cc, t_span)
         # the closed state at the row
         CL.set_harmonics(ci.om, ta, sv)
         for i in range(n2):
             s = ys[row, i]
             for k in range(nsw):
-                s -= Pi[slot, i, k] * sv[k]
+                s -= cc.Pi[slot, i, k] * sv[k]
             x[i] = s
         x[n2] = 1.0
         CL.poly_state(ci, ta, x, n2)
         t = ta
         while t < tb:
-            te = min(tb, t + hcell[slot])
+            te = min(tb, t + cc.hcell[slot])
             if R > 0:
                 te = min(te, CL.next_knot(ci, t))
             h = te - t
-            K = _taylor(Ax, Br, slot, x, sv, ci.om, h, X, nx, n2, ci.om.size, taylor_only[slot])
+            K = CL.taylor(cc, slot, x, sv, ci.om, h, X, nx, n2)
             for q in range(gl_x.size):
                 sq = 0.5 * (gl_x[q] + 1.0)
                 tq = t + sq * h
                 CL.set_harmonics(ci.om, tq, sn)
                 for i in range(n2):
-                    v = pval_col(X, K, i, sq)
+                    v = CL.pval_col(X, K, i, sq)
                     for k in range(nsw):
-                        v += Pi[slot, i, k] * sn[k]
+                        v += cc.Pi[slot, i, k] * sn[k]
                     yq[i] = v
-                _fill_z(tq, yq, n2, ki, z)
-                _powers(em, z, slot, F, mode, pw)
+                fill_z(tq, yq, n2, ki, z)
+                _powers(em, z, slot, mc.F, mode, pw)
                 for c_ in range(3):
                     works[row + 1, c_] += 0.5 * h * gl_w[q] * pw[c_]
             # on to the next piece: the state at its start (the generator exact at knots)
             for i in range(nx):
-                x[i] = pval_col(X, K, i, 1.0)
+                x[i] = CL.pval_col(X, K, i, 1.0)
             t = te
             CL.set_harmonics(ci.om, t, sv)
             if R > 0:

@@ -19,10 +19,13 @@ the full mode vector compared, least recently used slot evicted).
 
 from __future__ import annotations
 
+from collections import namedtuple
+
 import numpy as np
 from numba import njit
 
 from ._box import box_solve
+from ._inputs import input_eval
 from ._linalg import solve_multi, weighted_pinv
 
 STICK = 0
@@ -42,6 +45,10 @@ FIRED_LIFT = 4
 FIRED_CONTACT = 5
 FIRED_TORN = 6  # a stuck element whose relative velocity an input's velocity jump tore loose
 FIRED_START = 7  # the initial selection: every element decided from the state alone
+
+#: indices of the kernels' counters (``contracts.EXACT_COUNTERS`` names them)
+C_CELLS, C_REJ, C_NFEV, C_BUILDS, C_HITS, C_MISSES, C_PROP, C_TAYLOR, C_ROOTS, C_SEL = range(10)
+N_COUNTERS = 10
 
 EPS = 2.220446049250313e-16
 TOL_ULPS = 64.0  # a quantity within this many roundings of its components' scale is zero
@@ -64,30 +71,36 @@ def rowscale(R, k, z):
     return s
 
 
-@njit(cache=True, inline="always")
-def slotdot(R, slot, k, z):
-    s = 0.0
-    for i in range(z.size):
-        s += R[slot, k, i] * z[i]
-    return s
+#: the per-run cache of modes: hashed keys, full mode vectors, LRU stamps (-1: empty) and a
+#: clock, then each slot's rows over z (see `build_mode`)
+ModeCache = namedtuple("ModeCache", ["keys", "modes", "used", "clock", "F", "Acc", "Ev",
+                                     "einfo", "nev", "Gi"])
 
 
-@njit(cache=True, inline="always")
-def slotscale(R, slot, k, z):
-    s = 0.0
-    for i in range(z.size):
-        s += abs(R[slot, k, i] * z[i])
-    return s
-
-
-def new_cache(n, m, nz, slots):
-    """The per-run mode cache (plain arrays, see `build_mode` for their meaning)."""
+@njit(cache=True)
+def new_mode_cache(n, m, nz, slots):
     mm = max(m, 1)
     ne = max(3 * m, 1)
-    return (np.zeros(slots, np.int64), np.zeros((slots, mm), np.int8),
-            np.full(slots, -1, np.int64), np.zeros((slots, mm, nz)), np.zeros((slots, n, nz)),
-            np.zeros((slots, ne, nz)), np.zeros((slots, ne, 2), np.int64),
-            np.zeros(slots, np.int64), np.zeros((slots, mm, mm)))
+    return ModeCache(np.zeros(slots, np.int64), np.zeros((slots, mm), np.int8),
+                     np.full(slots, -1, np.int64), np.zeros(1, np.int64),
+                     np.zeros((slots, mm, nz)), np.zeros((slots, n, nz)),
+                     np.zeros((slots, ne, nz)), np.zeros((slots, ne, 2), np.int64),
+                     np.zeros(slots, np.int64), np.zeros((slots, mm, mm)))
+
+
+@njit(cache=True, inline="always")
+def fill_z(t, y, n2, ki, z):
+    """``z = [y, u, u', u'', 1]`` at time t."""
+    for i in range(n2):
+        z[i] = y[i]
+    input_eval(ki.harm, ki.knots, ki.coef, ki.delays, t, z, n2)
+    z[z.size - 1] = 1.0
+
+
+@njit(cache=True, inline="always")
+def gridtime(k, nint, t0, t1, dt):
+    """Output row k: ``t0 + k dt``, the last one ``t1`` itself."""
+    return t1 if k >= nint else t0 + k * dt
 
 
 @njit(cache=True)
@@ -99,9 +112,10 @@ def mode_hash(mode, m):
 
 
 @njit(cache=True)
-def find_slot(mode, m, keys, modes, used, clock):
+def find_slot(mode, m, mc):
     """``(slot, found)``: the slot holding ``mode``, or the least recently used one (to be
     rebuilt). ``used[s] < 0`` marks an empty slot; ``clock[0]`` counts lookups (LRU stamps)."""
+    keys, modes, used, clock = mc.keys, mc.modes, mc.used, mc.clock
     h = mode_hash(mode, m)
     clock[0] += 1
     oldest = 0
@@ -125,7 +139,7 @@ def find_slot(mode, m, keys, modes, used, clock):
 
 
 @njit(cache=True)
-def build_mode(mode, em, slot, F, Acc, Ev, einfo, nev, Gi):
+def build_mode(mode, em, slot, mc):
     """Fill slot ``slot`` with mode ``mode``'s rows over z.
 
     ``F[slot]`` (m, nz): each element's friction force -- ``s_j Lk_j`` slipping, 0 lifted, and
@@ -135,6 +149,7 @@ def build_mode(mode, em, slot, F, Acc, Ev, einfo, nev, Gi):
     ``einfo[slot]`` (element, type), ``nev[slot]``: the event functions; ``Gi[slot]``: the
     (pseudo-)inverse of ``G_SS`` embedded in (m, m), for the projection onto ``g_S = 0``.
     """
+    F, Acc, Ev, einfo, nev, Gi = mc.F, mc.Acc, mc.Ev, mc.einfo, mc.nev, mc.Gi
     n = em.n
     m = em.m
     nz = em.nz
@@ -369,9 +384,3 @@ def fired_flag(etype):
     if etype == EV_LIFT:
         return FIRED_LIFT
     return FIRED_CONTACT
-
-
-@njit(cache=True)
-def zero_tolerance(scale):
-    return TOL_ULPS * EPS * scale + 1e-300
-

@@ -25,7 +25,8 @@ from ._modes import project
 from ._rk import initial_step, initial_step_h0, step_factor
 
 Tableau = namedtuple("Tableau", ["A", "B", "C", "E3", "E5", "D"])
-Workspace = namedtuple("Workspace", ["K", "ytmp", "ynew", "yold", "Fd", "wtmp", "smp", "zw"])
+Workspace = namedtuple("Workspace", ["K", "ytmp", "ynew", "yold", "Fd", "wtmp", "smp", "ga",
+                                     "gtol", "gw"])
 
 
 def dop853_tableau() -> Tableau:
@@ -53,7 +54,8 @@ def stages(tab):
 def new_workspace(n2, nst, ne, tab):
     nK = max(tab.A.shape[0], nst + 1)
     return Workspace(np.zeros((nK, n2)), np.zeros(n2), np.zeros(n2), np.zeros(n2),
-                     np.zeros((7, n2)), np.zeros(n2), np.zeros((max(ne, 1), 9)), np.zeros(1))
+                     np.zeros((7, n2)), np.zeros(n2), np.zeros((max(ne, 1), 9)),
+                     np.zeros(max(ne, 1)), np.zeros(max(ne, 1)), np.zeros(max(ne, 1)))
 
 
 @njit(cache=True, inline="always")
@@ -138,15 +140,15 @@ def _root(Fd, yold, t, h, slot, e, Ev, n2, ki, z, w, deflate, lo, hi, flo, fhi):
 
 
 @njit(cache=True)
-def advance(em, ki, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slot, F, Acc, Ev,
-            einfo, nev, Gi, rtol, atol, hmax, tab, nw, z, ga, gtol, za, kz, fire, ts, ys, ms,
-            isev, nrow, kg, counters):
+def advance(em, ki, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slot, ne, mc, rtol,
+            atol, hmax, tab, nw, z, za, kz, fire, ts, ys, ms, isev, nrow, kg, counters):
     """DOP853 in the mode of ``slot`` from (t, y) to the first event or t1. Returns
     ``(status, t, nrow, kg, have_event)`` with y and ``fire`` set at the event."""
+    Acc, Ev, Gi = mc.Acc, mc.Ev, mc.Gi
+    ga, gtol = nw.ga, nw.gtol
     n = em.n
     m = em.m
     n2 = 2 * n
-    ne = nev[slot]
     RA, RB, RC, RE3, RE5, RD = tab.A, tab.B, tab.C, tab.E3, tab.E5, tab.D
     nst = RB.size
     K = nw.K
@@ -189,7 +191,7 @@ def advance(em, ki, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slot, F
     exponent = -1.0 / 8.0
     n_steps = counters[0]
     first = True
-    gw = np.zeros(max(em.m, 1))
+    gw = nw.gw
     stuck = False
     for j in range(em.m):
         stuck = stuck or mode[j] == 0

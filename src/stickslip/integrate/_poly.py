@@ -153,3 +153,26 @@ def leading_zeros(c, off, K, scale, off_s):
             return k
     return K
 
+
+
+@njit(cache=True)
+def hermite_min(f0, d0, f1, d1):
+    """The minimum over [0, 1] of the cubic Hermite interpolant of values ``f0, f1`` and
+    slopes ``d0, d1`` (per unit of the interval) at its ends."""
+    a = 2.0 * (f0 - f1) + d0 + d1
+    b = 3.0 * (f1 - f0) - 2.0 * d0 - d1
+    c = d0
+    lowest = min(f0, f1)
+    # stationary points of H: 3a s^2 + 2b s + c = 0
+    if a != 0.0:
+        disc = b * b - 3.0 * a * c
+        if disc >= 0.0:
+            sq = disc ** 0.5
+            for r in ((-b + sq) / (3.0 * a), (-b - sq) / (3.0 * a)):
+                if 0.0 < r < 1.0:
+                    lowest = min(lowest, ((a * r + b) * r + c) * r + f0)
+    elif b != 0.0:
+        r = -c / (2.0 * b)
+        if 0.0 < r < 1.0:
+            lowest = min(lowest, (b * r + c) * r + f0)
+    return lowest

@@ -142,8 +142,7 @@ def closed_input(ki, r) -> ClosedInput:
 def _omega_c(system, ki, t0, t1) -> float:
     """Highest undamped natural frequency of the friction-free structure, or the highest track
     harmonic, or ``1 / (t1 - t0)`` (rad/s)."""
-    lam = np.linalg.eigvals(system.Minv @ system.K).real
-    w_c = max(math.sqrt(max(float(lam.max(initial=0.0)), 0.0)), 1.0 / (t1 - t0))
+    w_c = max(system.omega_max, 1.0 / (t1 - t0))
     if ki.harm.shape[0]:
         w_c = max(w_c, float(ki.harm[:, 1].max()))
     if ki.knots.size > 1:

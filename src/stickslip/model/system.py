@@ -89,6 +89,7 @@ class System:
     f_kinetic: np.ndarray = field(init=False, repr=False)
     G: np.ndarray = field(init=False, repr=False)
     _kernel: Any = field(init=False, repr=False, compare=False, default=None)
+    _omega: Any = field(init=False, repr=False, compare=False, default=None)
 
     def __post_init__(self) -> None:
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731  (frozen dataclass)
@@ -238,6 +239,16 @@ class System:
     @property
     def damper_names(self) -> tuple[str, ...]:
         return self.dampers.names
+
+    @property
+    def omega_max(self) -> float:
+        """The highest undamped natural frequency (rad/s) of the friction-free structure
+        (friction elements free), computed once."""
+        if self._omega is None:
+            lam = np.linalg.eigvals(self.Minv @ self.K).real
+            object.__setattr__(self, "_omega",
+                               float(np.sqrt(max(float(lam.max(initial=0.0)), 0.0))))
+        return self._omega
 
     def kernel_model(self):
         """The structure as the compiled kernels read it: a `KernelModel` (see

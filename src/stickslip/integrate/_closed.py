@@ -411,8 +411,14 @@ def cell_root(Ex, Es, slot, e, X, Xa, K, nx, s, om, h, deflate, P, S, stack):
     d = 0
     if deflate > 0:
         d = leading_zeros(P, 0, K, S, 0)
-        if deflate == 2 and d == 0:
+        if deflate == 2 and d <= 1:
+            # known to start at zero: a breakaway or reversal with equal static and kinetic
+            # limits starts with g' = 0 too (the force is continuous there), computed as the
+            # cancellation of every force on the bodies: zero within 1e3 roundings, as in
+            # `deflated_clear`
             d = 1
+            if abs(P[1]) <= 6.4e4 * EPS * S[1] + 1e-300:
+                d = 2 + leading_zeros(P, 2, K - 2, S, 2)
         if d >= K:
             return -1.0  # identically zero here: it neither rises nor falls
         if P[d] < 0.0:
@@ -890,12 +896,12 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
             for i in range(nx):
                 xb[i] = pval_col(X, K, i, sig)
             set_harmonics(om, te, sb)
-            # those whose polynomial is, at the root, within its rounding plus its slope times
-            # the root's own uncertainty fire with it (two roots closer than their rounding
-            # are one instant, decided jointly)
-            event_polynomial(Ex, Es, slot, estar, X, Xa, K, nx, sv, om, h, Pc, Sc)
-            dsig = 64.0 * EPS * pval(Sc, 0, K, sig) / max(abs(pder(Pc, 0, K, sig)), 1e-300)
-            window = max(8.0 * EPS * max(abs(te), h) / h, 4.0 * dsig)
+            # those whose polynomial is, at the root, within its own rounding plus its slope
+            # times the rounding of the instant fire with it (two roots closer than that are
+            # one instant, decided jointly). Not within the first root's uncertainty: a
+            # grazing first root is uncertain by far more than rounding, and a neighbour
+            # still moving there must not be stopped with it (a velocity jump)
+            window = 8.0 * EPS * max(abs(te), h) / h
             for e in range(ne):
                 if e == estar:
                     fire[e] = True

@@ -269,6 +269,7 @@ def advance(em, ki, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slot, n
                 Fd[3 + rr, i] = h * acc
         # events: every function sampled at 8 points of the step
         sig = -1.0
+        estar = -1
         for e in range(ne):
             # a function at zero when the mode starts is unarmed: it fires only if it goes
             # clearly negative (the mode chosen was wrong), and is armed once it has risen
@@ -281,11 +282,10 @@ def advance(em, ki, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slot, n
                     if smp[e, q] > gtol[e]:
                         za[e] = 0  # armed from this sample on
                     elif smp[e, q] < -1e3 * gtol[e]:
-                        rt = _root(Fd, yold, t, h, slot, e, Ev, n2, ki, z, wtmp, False,
-                                   (q - 1) / 8.0, q / 8.0, max(smp[e, q - 1], 1e-300),
-                                   smp[e, q])
-                        if sig < 0.0 or rt < sig:
-                            sig = rt
+                        # it never rose: the mode was wrong from its start (an element that
+                        # broke away or reversed and is held at once) -- the event is there
+                        sig = 0.0
+                        estar = e
                         break
                     continue
                 if smp[e, q] <= 0.0:
@@ -293,6 +293,7 @@ def advance(em, ki, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slot, n
                                (q - 1) / 8.0, q / 8.0, smp[e, q - 1], smp[e, q])
                     if sig < 0.0 or rt < sig:
                         sig = rt
+                        estar = e
                     break
             else:
                 # a sampled minimum near zero: golden-section search for a dip below it
@@ -334,6 +335,7 @@ def advance(em, ki, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slot, n
                                    (qm - 1) / 8.0, smin, smp[e, qm - 1], fmin)
                         if sig < 0.0 or rt < sig:
                             sig = rt
+                            estar = e
         te = t_new if sig < 0.0 else min(t + sig * h, t_new)
         # output rows up to te
         if record:
@@ -382,7 +384,7 @@ def advance(em, ki, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slot, n
             v = _g(te, wtmp, slot, e, Ev, n2, ki, z)
             v2 = _gd(Fd, yold, t, h, s2, slot, e, Ev, n2, ki, z, ytmp, False)
             tol = 1e3 * gtol[e]
-            fire[e] = (v <= tol or v2 <= 0.0) if za[e] == 0 else v < -tol
+            fire[e] = e == estar or ((v <= tol or v2 <= 0.0) if za[e] == 0 else v < -tol)
         for i in range(n2):
             y[i] = wtmp[i]
         counters[0] = n_steps

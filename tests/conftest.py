@@ -3,7 +3,8 @@ from pathlib import Path
 
 import pytest
 
-# the independent references live in tests/reference/ (importable as `reference.<name>`)
+# the independent references live in tests/reference/ (importable as `reference.<name>`), the
+# structures the tests build in tests/builders.py
 sys.path.insert(0, str(Path(__file__).parent))
 
 from stickslip import Harmonic, seed_2dof  # noqa: E402

@@ -236,8 +236,19 @@ def kernel_input(excitation, delays) -> KernelInput:
     c = lambda a: np.array(a, dtype=float, order="C")  # noqa: E731
     poly = excitation.polynomial()
     knots, coef = (np.zeros(0), np.zeros((0, 4))) if poly is None else poly
-    return KernelInput(c(excitation.harmonics()).reshape(-1, 3), c(knots), c(coef).reshape(-1, 4),
-                       c(delays))
+    harm = np.asarray(excitation.harmonics(), float).reshape(-1, 3)
+    delays = c(delays).reshape(-1)
+    A, w, phi = harm[:, 0], harm[:, 1], harm[:, 2]
+    # channel i sees A sin(w t + th), th = phi - w tau_i: A cos th sin(w t) + A sin th cos(w t),
+    # and its derivatives
+    th = phi[None, :] - w[None, :] * delays[:, None]  # (r, N)
+    cs, sn = np.cos(th), np.sin(th)
+    r, N = delays.size, w.size
+    Om = np.zeros((3 * r, 2 * N))
+    Om[:r, 0::2], Om[:r, 1::2] = A * cs, A * sn
+    Om[r:2 * r, 0::2], Om[r:2 * r, 1::2] = -A * w * sn, A * w * cs
+    Om[2 * r:, 0::2], Om[2 * r:, 1::2] = -A * w * w * cs, -A * w * w * sn
+    return KernelInput(c(w), c(Om), c(knots), c(coef).reshape(-1, 4), delays)
 
 
 def _array(name, value, meaning) -> np.ndarray:

@@ -13,8 +13,6 @@ the registry (`stickslip.treatments`). Units: s, m/s (velocities in mm/s on axes
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 import numpy as np
 
 #: primary (stage 1) blue, secondary (stage 2) orange: the seed's Figures 3-6

@@ -89,15 +89,6 @@ def test_expm_of_a_mode_matrix_matches_scipy():
         assert np.abs(LA.expm(A * h) - ref).max() <= 1e-13 * np.abs(ref).max()
 
 
-def test_spectral_bound_is_an_upper_bound():
-    rng = np.random.default_rng(3)
-    for _ in range(20):
-        A = rng.standard_normal((6, 6)) * rng.uniform(0.1, 100)
-        rho = np.abs(np.linalg.eigvals(A)).max()
-        b = LA.spectral_bound(A)
-        assert rho <= b * (1 + 1e-12) and b <= 1.5 * rho
-
-
 # ------------------------------------------------------------------------------------------
 # root finding inside one cell
 # ------------------------------------------------------------------------------------------

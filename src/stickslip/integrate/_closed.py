@@ -1,29 +1,16 @@
-"""Closed-form propagation between events, for harmonic and piecewise-polynomial inputs.
+"""Closed-form propagation between events (compiled), for harmonic and piecewise-polynomial
+inputs: cells, output rows, the exclusion test and the root search.
 
-In a friction mode the structure is linear and time-invariant: ``y' = A y + f + B w(t)`` (y =
-[q, v], w = [u, u', u''], f the slip forces). Its input is a sum of harmonics plus a piecewise
-cubic, and both have closed-form responses:
-
-* harmonics: the particular solution ``Pi s(t)``, ``s = [sin w_k t, cos w_k t]_k``, with
-  ``Pi_k`` from ``(i w_k I - A) P_k = B beta_k`` -- one small complex solve per harmonic and
-  mode, so the cost per mode is O(N n^2 + n^3), not the exponential of a state that grows by
-  two per harmonic. A harmonic at (or within 1e-7 of) a natural frequency of the mode has no
-  such solution (resonance): it stays a forcing term, propagated with its secular growth by
-  the mode's Taylor series;
-* the piecewise cubic: the generator ``p_c = [u_c, u_c', u_c'', u_c''']`` of each channel's
-  polynomial part is part of the state; between its knots it is exact, at a knot it takes the
-  next piece's values (exact, from the coefficients).
-
-So the state is ``x = [y~, 1, p_1 .. p_R]`` with ``y~ = y - Pi s`` and ``x' = At x`` exactly
-(`mode_closed`). Cells: in each cell ``[t_a, t_a + h]`` (h <= 0.5 / rho, rho a bound of the
+Each mode is an exact linear system ``x' = At x`` with event functions ``g = Ex x + Es s``
+(`_closed_data`). Cells: in each cell ``[t_a, t_a + h]`` (h <= 0.5 / rho, rho a bound of the
 spectral radius of At and of the highest harmonic) the state is advanced either by a cached
 ``expm(At h)`` (standard cells, aligned with the output grid, built for a mode once its use pays
-for it) or by the Taylor series of At (`_poly.taylor_vectors`). Every event function is
-``g = Ex x + Es s``: in a standard cell a root is excluded when both ends are positive and
-exceed the largest dip the function's curvature allows (``M2 h^2 / 8`` with ``M2`` bounded from
-``|Ex At^2| expm(|At| h) |x_a|`` and the harmonics' ``w^2``), otherwise -- and in every Taylor
-cell -- the function's Taylor polynomial is searched by `_poly.first_root`, which cannot skip a
-root. ``docs/exact.md`` gives the argument.
+for it) or by the Taylor series of At (`_poly.taylor_vectors`). In every cell each event function
+is either *excluded* -- the cubic Hermite interpolant of its values and slopes at both ends stays
+above the largest error the interpolant can make, ``h^4 M4 / 384`` with M4 a rigorous bound of
+its fourth derivative on the cell -- or its Taylor polynomial (with a rounding bound) is
+searched by `_poly.first_root`, which cannot skip a root. A function that starts at zero (a
+restart) is *deflated*. ``docs/exact.md`` gives the argument why no root pair can be missed.
 """
 
 from __future__ import annotations
@@ -35,344 +22,73 @@ import numpy as np
 from numba import njit
 
 from ..codes import MAX_STEPS, STEP_TOO_SMALL, SUCCESS
-from ._linalg import csolve, expm, matmul, spectral_bound
-from ._modes import STICK, fill_z, gridtime
+from ._closed_data import CHEAP2, JMAX, mode_level2, next_knot, poly_state, set_harmonics
+from ._modes import STICK, gridtime
 from ._poly import KMAX, first_root, hermite_min, leading_zeros, pder, pval, taylor_vectors
 
-H_RHO = 0.5  # cell length times the spectral bound: every component turns by <= 0.5 rad
-CHEAP2 = 2e5  # cached propagators costing fewer flops than this are built at once
-JMAX = 32  # most output rows one standard cell spans
-RES_RCOND = 1e-7  # a harmonic this close to a mode's natural frequency is resonant
 EPS = 2.220446049250313e-16
-
-
-#: level-1 data of each mode slot (`mode_closed`) and the pool of level-2 propagators
-#: (`mode_level2`): ``l2of[slot]`` / ``owner2[l2]`` link them, ``spent`` counts the Taylor work a
-#: mode has cost (ski rental: its propagators are built once they would have paid off)
-ClosedCache = namedtuple("ClosedCache", [
-    "Ax", "Pi", "Br", "Ex", "Es", "Dr", "M2h", "M4h", "Ah", "rho", "wmax", "hcell",
-    "taylor_only",
-    "spent", "l2of", "owner2", "used2", "Ec", "Bc", "Yr", "rotc", "rots", "J2", "hc2"])
+ZERO_ULPS = 64.0  # a value within this many roundings of its terms' scale is zero
+CLEAR_ULPS = 6.4e4  # a slope beyond 1e3 times that is clearly nonzero
 
 #: the propagator's work arrays: closed states at the cell ends, harmonics, Taylor vectors and
 #: their magnitudes, polynomial coefficients and scales, the root stack, event values and slopes
-#: at the cell ends, zero tolerances, the bound of |x| over a cell, the row vector
+#: at the cell ends, zero tolerances, the bound of |x| over a cell, the row vector, three
+#: per-harmonic scratch rows (values, slopes, powers) and each channel's slope before a knot
 ClosedWork = namedtuple("ClosedWork", [
     "x", "xb", "sv", "sb", "srow", "wrow", "X", "Xa", "Pc", "Sc", "stack", "ga", "gb", "da",
-    "db", "gtol", "xbar"])
+    "db", "gtol", "xbar", "hv", "hd", "hp", "ul"])
 
 
 @njit(cache=True)
-def new_closed_cache(slots, slots2, nx, n2, N, ne, jrows):
-    nsw = max(2 * N, 1)
-    return ClosedCache(
-        np.zeros((slots, nx, nx)), np.zeros((slots, n2, nsw)), np.zeros((slots, n2, nsw)),
-        np.zeros((slots, ne, nx)), np.zeros((slots, ne, nsw)), np.zeros((slots, ne, 5 * nx)),
-        np.zeros((slots, ne)), np.zeros((slots, ne)), np.zeros((slots, ne)), np.zeros(slots),
-        np.zeros(slots),
-        np.zeros(slots), np.zeros(slots, np.bool_), np.zeros(slots),
-        np.full(slots, -1, np.int64), np.full(slots2, -1, np.int64), np.zeros(slots2, np.int64),
-        np.zeros((slots2, nx, nx)), np.zeros((slots2, nx, nx)),
-        np.zeros((slots2, jrows, nx + 2 * N, n2)), np.zeros((slots2, max(N, 1))),
-        np.zeros((slots2, max(N, 1))), np.zeros(slots2, np.int64), np.zeros(slots2))
-
-
-@njit(cache=True)
-def new_closed_work(nx, N, ne):
-    nsw = max(2 * N, 1)
+def new_closed_work(nx, N, ne, R):
+    nsw = 2 * N
+    z = np.zeros
     return ClosedWork(
-        np.zeros(nx), np.zeros(nx), np.zeros(nsw), np.zeros(nsw), np.zeros(nsw),
-        np.zeros(nx + 2 * N), np.zeros((KMAX, nx)), np.zeros((KMAX, nx)), np.zeros(KMAX),
-        np.zeros(KMAX), np.zeros(160), np.zeros(ne), np.zeros(ne), np.zeros(ne), np.zeros(ne),
-        np.zeros(ne), np.zeros(nx))
+        z(nx), z(nx), z(nsw), z(nsw), z(nsw), z(nx + nsw), z((KMAX, nx)), z((KMAX, nx)),
+        z(KMAX), z(KMAX), z(160), z(ne), z(ne), z(ne), z(ne), z(ne), z(nx), z(N), z(N), z(N),
+        z(R))
 
 
-@njit(cache=True)
-def harmonic_forcing(Om, k, r):
-    """Complex amplitudes ``beta`` (3r) of the input vector's harmonic k:
-    ``w_k(t) = Re(beta e^{i w t})`` with ``Om[:, 2k]`` the sin and ``Om[:, 2k+1]`` the cos
-    column."""
-    b = np.empty(3 * r, np.complex128)
-    for i in range(3 * r):
-        b[i] = Om[i, 2 * k + 1] - 1j * Om[i, 2 * k]
-    return b
-
-
-@njit(cache=True)
-def mode_closed(slot, em, ci, mc, cc, t_span):
-    """Level-1 closed-form data of the mode in ``slot`` (its z-rows ``Acc``, ``Ev`` built):
-    ``Ax`` (At over x), ``Pi`` (particular solutions), ``Br`` (resonant forcing, y~' += Br s),
-    ``Ex``/``Es`` (event rows over x and s), ``Dr`` (per event function ``[Ex At, |Ex At^2|,
-    |Ex At^4|, Ex At^2, Ex At^3]``: its derivatives' rows and their bounds' rows),
-    ``M2h``/``M4h``/``Ah`` (the harmonics' bounds of those derivatives and the size of each
-    event function), ``rho``, the cell
-    length ``hcell`` and ``taylor_only`` (a resonant harmonic: no cached propagators)."""
-    Acc, Ev, nev = mc.Acc, mc.Ev, mc.nev
-    Ax, Pi, Br, Ex, Es, Dr, M4h, Ah = cc.Ax, cc.Pi, cc.Br, cc.Ex, cc.Es, cc.Dr, cc.M4h, cc.Ah
-    M2h = cc.M2h
-    rho, hcell, taylor_only = cc.rho, cc.hcell, cc.taylor_only
-    n = em.n
-    n2 = 2 * n
-    r = em.r
-    nz = em.nz
-    N = ci.om.size
-    R = ci.R
-    nx = n2 + 1 + 4 * R
-    U = n2  # z columns of u, u', u''
-    for i in range(nx):
-        for k in range(nx):
-            Ax[slot, i, k] = 0.0
-    for i in range(n):
-        Ax[slot, i, n + i] = 1.0
-        for k in range(n2):
-            Ax[slot, n + i, k] = Acc[slot, i, k]
-        Ax[slot, n + i, n2] = Acc[slot, i, nz - 1]
-        for c in range(R):
-            base = n2 + 1 + 4 * c
-            Ax[slot, n + i, base] = Acc[slot, i, U + c]
-            Ax[slot, n + i, base + 1] = Acc[slot, i, U + r + c]
-            Ax[slot, n + i, base + 2] = Acc[slot, i, U + 2 * r + c]
-    for c in range(R):
-        base = n2 + 1 + 4 * c
-        Ax[slot, base, base + 1] = 1.0
-        Ax[slot, base + 1, base + 2] = 1.0
-        Ax[slot, base + 2, base + 3] = 1.0
-    # particular solutions of the harmonics
-    A = np.empty((n2, n2), np.complex128)
-    resonant = False
-    wmax = 0.0
+# ---------------------------------------------------------------------------------------------
+# polynomials of a cell
+# ---------------------------------------------------------------------------------------------
+@njit(cache=True, inline="always")
+def harmonic_terms(Es, Ea, slot, e, s, om, h, K, P, S, hv, hd, hp):
+    """Add the Taylor coefficients (in the cell fraction) of the harmonic part of event function
+    ``e`` at ``s = s(t_a)`` over a cell of length ``h`` to ``P[:K]``, and their rounding scale
+    ``|amplitude| (w h)^k / k!`` to ``S[:K]``. ``hv``/``hd``/``hp``: scratch (N,)."""
+    N = om.size
+    if N == 0:
+        return
     for k in range(N):
-        w = ci.om[k]
-        for i in range(n2):
-            for j in range(n2):
-                A[i, j] = -Ax[slot, i, j]
-            A[i, i] += 1j * w
-        beta = harmonic_forcing(ci.Om, k, r)
-        bb = np.zeros(n2, np.complex128)
-        for i in range(n):
-            s = 0.0 + 0.0j
-            for j in range(3 * r):
-                s += Acc[slot, i, U + j] * beta[j]
-            bb[n + i] = s
-        P, rc = csolve(A, bb)
-        amp = 0.0
-        for i in range(n2):
-            amp = max(amp, abs(bb[i]))
-        if amp > 0.0:
-            wmax = max(wmax, w)
-        if rc < RES_RCOND and amp > 0.0:
-            resonant = True
-            for i in range(n2):
-                Pi[slot, i, 2 * k] = 0.0
-                Pi[slot, i, 2 * k + 1] = 0.0
-                Br[slot, i, 2 * k] = -bb[i].imag  # Re(bb e^{iwt}) = Re bb cos - Im bb sin
-                Br[slot, i, 2 * k + 1] = bb[i].real
-        else:
-            for i in range(n2):
-                Pi[slot, i, 2 * k] = -P[i].imag
-                Pi[slot, i, 2 * k + 1] = P[i].real
-                Br[slot, i, 2 * k] = 0.0
-                Br[slot, i, 2 * k + 1] = 0.0
-    taylor_only[slot] = resonant
-    # event rows over x and over s
-    ne = nev[slot]
-    for e in range(ne):
-        for k in range(nx):
-            Ex[slot, e, k] = 0.0
-        for k in range(n2):
-            Ex[slot, e, k] = Ev[slot, e, k]
-        Ex[slot, e, n2] += Ev[slot, e, nz - 1]
-        for c in range(R):
-            base = n2 + 1 + 4 * c
-            Ex[slot, e, base] = Ev[slot, e, U + c]
-            Ex[slot, e, base + 1] = Ev[slot, e, U + r + c]
-            Ex[slot, e, base + 2] = Ev[slot, e, U + 2 * r + c]
-        m2 = 0.0
-        m4 = 0.0
-        ah = 0.0
-        for k in range(N):
-            for col in range(2):
-                s = 0.0
-                for i in range(n2):
-                    s += Ev[slot, e, i] * Pi[slot, i, 2 * k + col]
-                for j in range(3 * r):
-                    s += Ev[slot, e, U + j] * ci.Om[j, 2 * k + col]
-                Es[slot, e, 2 * k + col] = s
-            a = math.hypot(Es[slot, e, 2 * k], Es[slot, e, 2 * k + 1])
-            m2 += a * ci.om[k] ** 2
-            m4 += a * ci.om[k] ** 4
-            ah += a
-        M2h[slot, e] = m2
-        M4h[slot, e] = m4
-        Ah[slot, e] = ah
-    # Ex At (the derivative) and |Ex At^4| (the fourth derivative's bound)
-    A1 = Ax[slot, :nx, :nx].copy()
-    A2 = np.empty((nx, nx))
-    A3 = np.empty((nx, nx))
-    A4 = np.empty((nx, nx))
-    matmul(A1, A1, A2)
-    matmul(A2, A1, A3)
-    matmul(A2, A2, A4)
-    for e in range(ne):
-        for k in range(nx):
-            s1 = 0.0
-            s2 = 0.0
-            s3 = 0.0
-            s4 = 0.0
-            for i in range(nx):
-                s1 += Ex[slot, e, i] * A1[i, k]
-                s2 += Ex[slot, e, i] * A2[i, k]
-                s3 += Ex[slot, e, i] * A3[i, k]
-                s4 += Ex[slot, e, i] * A4[i, k]
-            Dr[slot, e, k] = s1
-            Dr[slot, e, nx + k] = abs(s2)
-            Dr[slot, e, 2 * nx + k] = abs(s4)
-            Dr[slot, e, 3 * nx + k] = s2
-            Dr[slot, e, 4 * nx + k] = s3
-    rb = spectral_bound(Ax[slot, :nx, :nx].copy())
-    rho[slot] = rb
-    cc.wmax[slot] = wmax
-    hcell[slot] = H_RHO / max(rb, wmax, 1.0 / t_span)
-    cc.spent[slot] = 0.0
-    if cc.l2of[slot] >= 0:  # its old propagators belonged to another mode
-        cc.owner2[cc.l2of[slot]] = -1
-    cc.l2of[slot] = -1
-
-
-@njit(cache=True)
-def mode_level2(slot, l2, nx, n2, N, dt, J, hc, om, cc):
-    """Cached propagators of the mode in ``slot`` (level-2 slot ``l2``): ``Ec = expm(At hc)``,
-    ``Bc = expm(|At| hc)`` (the componentwise bound of the state over a cell), the rotation of
-    the harmonics over a cell, and for ``J`` output rows per cell the row propagators
-    ``Yr[l2, j-1] = [expm(At j dt)[:2n], Pi Rot(j dt)]`` over ``[x_a, s_a]``, stored
-    transposed (``Yr[l2, j-1, k, i]``: consecutive outputs side by side, so a row is a few
-    vector operations)."""
-    Ax, Pi, Ec, Bc, Yr, rotc, rots = cc.Ax, cc.Pi, cc.Ec, cc.Bc, cc.Yr, cc.rotc, cc.rots
-    A = Ax[slot, :nx, :nx].copy()
-    E = expm(A * hc)
-    Ab = np.abs(A) * hc
-    B = expm(Ab)
-    for i in range(nx):
-        for k in range(nx):
-            Ec[l2, i, k] = E[i, k]
-            Bc[l2, i, k] = B[i, k]
-    for k in range(N):
-        rotc[l2, k] = math.cos(om[k] * hc)
-        rots[l2, k] = math.sin(om[k] * hc)
-    if J > 1:
-        E1 = expm(A * dt)
-        Y = np.empty((n2, nx))
-        Yn = np.empty((n2, nx))
-        for i in range(n2):
-            for k in range(nx):
-                Y[i, k] = E1[i, k]
-        for j in range(1, J):
-            for i in range(n2):
-                for k in range(nx):
-                    Yr[l2, j - 1, k, i] = Y[i, k]
+        a = Es[slot, e, 2 * k]
+        b = Es[slot, e, 2 * k + 1]
+        sn = s[2 * k]
+        cs = s[2 * k + 1]
+        hv[k] = a * sn + b * cs  # value
+        hd[k] = a * cs - b * sn  # derivative / w
+        hp[k] = 1.0
+    for j in range(K):
+        q = j % 4
+        acc = 0.0
+        sc = 0.0
+        if q == 0 or q == 2:
             for k in range(N):
-                c = math.cos(om[k] * j * dt)
-                s = math.sin(om[k] * j * dt)
-                for i in range(n2):
-                    a = Pi[slot, i, 2 * k]
-                    b = Pi[slot, i, 2 * k + 1]
-                    # Pi_k [sin(th + wt), cos(th + wt)] = Pi_k Rot [sin th, cos th]
-                    Yr[l2, j - 1, nx + 2 * k, i] = a * c - b * s
-                    Yr[l2, j - 1, nx + 2 * k + 1, i] = a * s + b * c
-            if j + 1 < J:
-                matmul(Y, E1, Yn)
-                for i in range(n2):
-                    for k in range(nx):
-                        Y[i, k] = Yn[i, k]
+                acc += hp[k] * hv[k]
+                sc += hp[k] * Ea[slot, e, k]
+        else:
+            for k in range(N):
+                acc += hp[k] * hd[k]
+                sc += hp[k] * Ea[slot, e, k]
+        P[j] += acc if q < 2 else -acc
+        S[j] += sc
+        f = h / (j + 1)
+        for k in range(N):
+            hp[k] *= om[k] * f
 
 
 @njit(cache=True, inline="always")
-def set_harmonics(om, t, s):
-    for k in range(om.size):
-        s[2 * k] = math.sin(om[k] * t)
-        s[2 * k + 1] = math.cos(om[k] * t)
-
-
-@njit(cache=True)
-def poly_state(ci, t, x, n2, left=False):
-    """The generator ``p_c`` (value and three derivatives) of each channel's polynomial part
-    at t, exact from the piece's coefficients, into ``x``; at a knot the piece that starts
-    there (or, with ``left``, the one that ends there)."""
-    for c in range(ci.R):
-        bk = ci.bk[c]
-        nk = bk.size
-        if left:
-            kk = np.searchsorted(bk, t, side="left") - 1
-        else:
-            kk = np.searchsorted(bk, t, side="right") - 1
-        if kk < 0:
-            row = 0
-            d = 0.0
-        elif kk >= nk - 1:
-            row = nk
-            d = 0.0
-        else:
-            row = kk + 1
-            d = t - bk[kk]
-        a0 = ci.coef[row, 0]
-        a1 = ci.coef[row, 1]
-        a2 = ci.coef[row, 2]
-        a3 = ci.coef[row, 3]
-        base = n2 + 1 + 4 * c
-        x[base] = a0 + d * (a1 + d * (a2 + d * a3))
-        x[base + 1] = a1 + d * (2.0 * a2 + 3.0 * d * a3)
-        x[base + 2] = 2.0 * a2 + 6.0 * d * a3
-        x[base + 3] = 6.0 * a3
-
-
-@njit(cache=True)
-def next_knot(ci, t):
-    """The first knot time (over all channels, delays included) strictly after ``t``."""
-    best = np.inf
-    for c in range(ci.R):
-        bk = ci.bk[c]
-        kk = np.searchsorted(bk, t, side="right")
-        if kk < bk.size:
-            best = min(best, bk[kk])
-    return best
-
-
-@njit(cache=True)
-def harmonic_coefficients(Es, slot, e, s, om, h, K, P, off):
-    """Add the Taylor coefficients (in the cell fraction) of the harmonic part of event
-    function ``e`` at ``s = s(t_a)`` over a cell of length ``h`` to ``P[off:off + K]``."""
-    for k in range(om.size):
-        a = Es[slot, e, 2 * k]
-        b = Es[slot, e, 2 * k + 1]
-        if a == 0.0 and b == 0.0:
-            continue
-        sn = s[2 * k]
-        cs = s[2 * k + 1]
-        c0 = a * sn + b * cs  # value
-        d0 = a * cs - b * sn  # derivative / w
-        wh = om[k] * h
-        f = 1.0
-        for j in range(K):
-            q = j % 4
-            v = c0 if q == 0 else (d0 if q == 1 else (-c0 if q == 2 else -d0))
-            P[off + j] += f * v
-            f *= wh / (j + 1)
-
-
-@njit(cache=True)
-def harmonic_scale(Es, slot, e, om, h, K, S, off):
-    """Rounding scale of each harmonic Taylor coefficient: ``|amplitude| (w h)^k / k!``."""
-    for k in range(om.size):
-        a = math.hypot(Es[slot, e, 2 * k], Es[slot, e, 2 * k + 1])
-        wh = om[k] * h
-        f = 1.0
-        for j in range(K):
-            S[off + j] += f * a
-            f *= wh / (j + 1)
-
-
-@njit(cache=True)
-def abs_taylor(Ax, slot, x, h, Xa, K, nx):
+def abs_taylor(Aa, slot, x, h, Xa, K, nx):
     """``Xa[k] = (h^k / k!) |At|^k |x0|``: the size of the terms that make each Taylor vector
     (their rounding scale; cancellation inside ``At^k x0`` cannot hide from it)."""
     for i in range(nx):
@@ -382,12 +98,12 @@ def abs_taylor(Ax, slot, x, h, Xa, K, nx):
         for i in range(nx):
             s = 0.0
             for j in range(nx):
-                s += abs(Ax[slot, i, j]) * Xa[k - 1, j]
+                s += Aa[slot, i, j] * Xa[k - 1, j]
             Xa[k, i] = s * f
 
 
-@njit(cache=True)
-def event_polynomial(Ex, Es, slot, e, X, Xa, K, nx, s, om, h, P, S):
+@njit(cache=True, inline="always")
+def event_polynomial(Ex, Es, Ea, slot, e, X, Xa, K, nx, s, om, h, P, S, hv, hd, hp):
     """Taylor coefficients ``P[:K]`` of event function e over a cell (state Taylor vectors X,
     harmonics at the cell start s) and the rounding scale ``S[:K]`` of each (from ``Xa``)."""
     for k in range(K):
@@ -398,56 +114,52 @@ def event_polynomial(Ex, Es, slot, e, X, Xa, K, nx, s, om, h, P, S):
             sc += abs(Ex[slot, e, i]) * Xa[k, i]
         P[k] = v
         S[k] = sc
-    harmonic_coefficients(Es, slot, e, s, om, h, K, P, 0)
-    harmonic_scale(Es, slot, e, om, h, K, S, 0)
+    harmonic_terms(Es, Ea, slot, e, s, om, h, K, P, S, hv, hd, hp)
 
 
-@njit(cache=True)
-def cell_root(Ex, Es, slot, e, X, Xa, K, nx, s, om, h, deflate, P, S, stack):
+@njit(cache=True, inline="always")
+def cell_root(Ex, Es, Ea, slot, e, X, Xa, K, nx, s, om, h, deflate, P, S, stack, hv, hd, hp):
     """First root in (0, 1] (cell fraction) of event function e on a cell; -1 if none; 0 if
     it goes negative at once (a deflated function whose first nonzero coefficient is
     negative). ``deflate``: 0 no, 1 at zero within rounding, 2 known to start at zero."""
-    event_polynomial(Ex, Es, slot, e, X, Xa, K, nx, s, om, h, P, S)
-    d = 0
-    if deflate > 0:
-        d = leading_zeros(P, 0, K, S, 0)
-        if deflate == 2 and d <= 1:
-            # known to start at zero: a breakaway or reversal with equal static and kinetic
-            # limits starts with g' = 0 too (the force is continuous there), computed as the
-            # cancellation of every force on the bodies: zero within 1e3 roundings, as in
-            # `deflated_clear`
-            d = 1
-            if abs(P[1]) <= 6.4e4 * EPS * S[1] + 1e-300:
-                d = 2 + leading_zeros(P, 2, K - 2, S, 2)
-        if d >= K:
-            return -1.0  # identically zero here: it neither rises nor falls
-        if P[d] < 0.0:
-            return 0.0
+    event_polynomial(Ex, Es, Ea, slot, e, X, Xa, K, nx, s, om, h, P, S, hv, hd, hp)
     # rounding bound of what the polynomial misses: the scale of its largest terms
     big = 0.0
     for k in range(K):
         big = max(big, S[k])
-    rem = 64.0 * EPS * big + 1e-300
+    rem = ZERO_ULPS * EPS * big + 1e-300
+    d = 0
+    if deflate > 0 or P[0] <= rem:
+        # at zero at the cell start (known, or within the polynomial's rounding): its root
+        # here is the one it starts on -- the direction it leaves zero decides
+        d = leading_zeros(P, 0, K, S, 0)
+        if d == 0 and (deflate == 2 or P[0] <= rem):
+            d = 1
+        if deflate == 2 and d == 1 and abs(P[1]) <= CLEAR_ULPS * EPS * S[1] + 1e-300:
+            # a breakaway or reversal with equal static and kinetic limits starts with g' = 0
+            # too (the force is continuous there), computed as the cancellation of every
+            # force on the bodies: zero within 1e3 roundings, as in `deflated_clear`
+            d = 2 + leading_zeros(P, 2, K - 2, S, 2)
+        if d >= K:
+            return -1.0  # identically zero here: it neither rises nor falls
+        if P[d] < 0.0:
+            return 0.0
     if d == 0:
         return first_root(P, 0, K, rem, stack)
     return first_root(P, d, K - d, rem, stack) if pval(P, d, K - d, 0.0) > rem else \
         first_root(P, d, K - d, 0.0, stack)
 
 
-# ---------------------------------------------------------------------------------------------
-# advancing: cells, rows, the exclusion test, the root search
-# ---------------------------------------------------------------------------------------------
 @njit(cache=True)
-def taylor(cc, slot, x, sv, om, h, X, nx, n2):
+def taylor(Ax, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2):
     """Taylor vectors of the closed state over a cell, as many as the fastest harmonic needs
     too (the event functions' harmonic parts are expanded to the same order; the state's
     series may end sooner, e.g. a nilpotent mode: its further vectors are zero)."""
-    N = om.size
-    if cc.taylor_only[slot]:
-        K = _taylor_forced(cc, slot, x, sv, om, h, X, nx, n2)
+    if taylor_only[slot]:
+        K = _taylor_forced(Ax, Br, slot, x, sv, om, h, X, nx, n2)
     else:
-        K = taylor_vectors(cc.Ax[slot], x, h, X, nx)
-    wh = cc.wmax[slot] * h
+        K = taylor_vectors(Ax[slot], x, h, X, nx)
+    wh = wmax[slot] * h
     f = 1.0
     Kh = 1
     while Kh < KMAX and f > 1e-18:
@@ -461,10 +173,9 @@ def taylor(cc, slot, x, sv, om, h, X, nx, n2):
 
 
 @njit(cache=True)
-def _taylor_forced(cc, slot, x, sv, om, h, X, nx, n2):
+def _taylor_forced(Ax, Br, slot, x, sv, om, h, X, nx, n2):
     """Taylor vectors with a resonant harmonic: its forcing ``Br s(t)`` enters the recursion
     with the harmonics' exact derivatives."""
-    Ax, Br = cc.Ax, cc.Br
     N = om.size
     big = 0.0
     for i in range(nx):
@@ -496,7 +207,7 @@ def _taylor_forced(cc, slot, x, sv, om, h, X, nx, n2):
                     r4 = (k - 1) % 4
                     ds = sn if r4 == 0 else (cs if r4 == 1 else (-sn if r4 == 2 else -cs))
                     dc = cs if r4 == 0 else (-sn if r4 == 1 else (-cs if r4 == 2 else sn))
-                    s += (a * ds + b * dc) * fac / h
+                    s += (a * ds + b * dc) * fac
             s *= f
             X[k, i] = s
             nrm = max(nrm, abs(s))
@@ -511,10 +222,12 @@ def _taylor_forced(cc, slot, x, sv, om, h, X, nx, n2):
     return K
 
 
+# ---------------------------------------------------------------------------------------------
+# event functions at a point: value and slope, the deflated exclusion test
+# ---------------------------------------------------------------------------------------------
 @njit(cache=True, inline="always")
-def value_slope(cc, slot, e, x, sv, om, nx):
+def value_slope(Ex, Es, Dr, slot, e, x, sv, om, nx):
     """Event function e and its time derivative at the closed state x, harmonics sv."""
-    Ex, Es, Dr = cc.Ex, cc.Es, cc.Dr
     v = 0.0
     d = 0.0
     for i in range(nx):
@@ -528,23 +241,21 @@ def value_slope(cc, slot, e, x, sv, om, nx):
     return v, d
 
 
-@njit(cache=True)
-def deflated_clear(cc, slot, e, x, sv, om, xbar, h, nx):
+@njit(cache=True, inline="always")
+def deflated_clear(Es, Ea, Dr, M2h, M4h, slot, e, x, sv, om, xbar, h, nx):
     """Whether event function e, at zero at the cell start, provably stays positive on the
     whole cell (0, h]: its first derivative c1 clearly positive with ``c1 - M2 h / 2 > 0``,
     or c1 zero within rounding and ``g2 / 2 + min(0, g3 h / 6) - M4 h^2 / 24 > 0`` (g2, g3
     its second and third derivatives: a breakaway with equal static and kinetic limits starts
     with g = g' = 0). M2, M4 bound the second and fourth derivatives over the cell (from the
     bound ``xbar`` of |x|)."""
-    Dr = cc.Dr
-    Es = cc.Es
     d1 = 0.0
     d2 = 0.0
     d3 = 0.0
     a1 = 0.0
     a2 = 0.0
-    m2 = cc.M2h[slot, e]
-    m4 = cc.M4h[slot, e]
+    m2 = M2h[slot, e]
+    m4 = M4h[slot, e]
     for i in range(nx):
         d1 += Dr[slot, e, i] * x[i]
         d2 += Dr[slot, e, 3 * nx + i] * x[i]
@@ -559,58 +270,60 @@ def deflated_clear(cc, slot, e, x, sv, om, xbar, h, nx):
         sn = sv[2 * k]
         cs = sv[2 * k + 1]
         w = om[k]
-        amp = math.hypot(a, b)
+        amp = Ea[slot, e, k]
         d1 += w * (a * cs - b * sn)
         d2 -= w * w * (a * sn + b * cs)
         d3 -= w * w * w * (a * cs - b * sn)
         a1 += w * amp
         a2 += w * w * amp
-    tol1 = 6.4e4 * EPS * a1 + 1e-300  # 1e3 roundings: "clearly" nonzero
+    tol1 = CLEAR_ULPS * EPS * a1 + 1e-300
     if d1 > tol1:
         return d1 - 0.5 * m2 * h > 0.0
     if d1 < -tol1:
         return False
-    if d2 <= 6.4e4 * EPS * a2 + 1e-300:
+    if d2 <= CLEAR_ULPS * EPS * a2 + 1e-300:
         return False
     return 0.5 * d2 + min(0.0, d3 * h / 6.0) - m4 * h * h / 24.0 > 0.0
 
 
+# ---------------------------------------------------------------------------------------------
+# entering a mode, rows, the mechanical state
+# ---------------------------------------------------------------------------------------------
 @njit(cache=True)
-def enter(ci, t, y, slot, ne, nx, n2, cc, w, za, kz):
+def enter(ci, t, y, slot, ne, nx, n2, Pi, Ex, Es, Dr, Ah, x, sv, ga, da, gtol, za, kz):
     """The closed state at (t, y) in the mode of ``slot``: ``x = [y - Pi s, 1, p]``, and the
     event functions there: value, slope, zero tolerance and at-zero flag ``za`` (1: within
     rounding, 2: known to start at zero -- ``kz``, the relative velocity of an element that
     just broke away or reversed)."""
-    x, sv = w.x, w.sv
     nsw = 2 * ci.om.size
     set_harmonics(ci.om, t, sv)
     for i in range(n2):
         s = y[i]
         for k in range(nsw):
-            s -= cc.Pi[slot, i, k] * sv[k]
+            s -= Pi[slot, i, k] * sv[k]
         x[i] = s
     x[n2] = 1.0
-    poly_state(ci, t, x, n2)
+    poly_state(ci.R, ci.bk, ci.coef, t, x, n2, False)
     for e in range(ne):
-        v, d = value_slope(cc, slot, e, x, sv, ci.om, nx)
+        v, d = value_slope(Ex, Es, Dr, slot, e, x, sv, ci.om, nx)
         sc = 0.0
         for i in range(nx):
-            sc += abs(cc.Ex[slot, e, i] * x[i])
-        sc += cc.Ah[slot, e]
-        w.ga[e] = v
-        w.da[e] = d
+            sc += abs(Ex[slot, e, i] * x[i])
+        sc += Ah[slot, e]
+        ga[e] = v
+        da[e] = d
         # rounding of the value, and its slope times the rounding of the time itself (an
         # event instant is known to a few ulps of t: the function there to that much)
-        w.gtol[e] = 64.0 * EPS * sc + 8.0 * EPS * abs(d * t) + 1e-300
-        za[e] = 2 if kz[e] else (1 if abs(v) <= w.gtol[e] else 0)
+        gtol[e] = ZERO_ULPS * EPS * sc + 8.0 * EPS * abs(d * t) + 1e-300
+        za[e] = 2 if kz[e] else (1 if abs(v) <= gtol[e] else 0)
 
 
 @njit(cache=True)
 def rows_cached(Yr, l2, nj, w, ys, row):
     """``ys[row + j] = Yr[l2, j] . w`` for j < nj (``w = [x, s]`` at the cell start): the
     output rows inside a standard cell. Four outputs at a time in scalar accumulators --
-    independent chains the CPU overlaps and the compiler packs into one vector (the old
-    row kernel: 2.5x faster than one dot product per output, measured)."""
+    independent chains the CPU overlaps and the compiler packs into one vector (2.5x faster
+    than one dot product per output, measured)."""
     nw = w.size
     n2 = ys.shape[1]
     nb = n2 - n2 % 4
@@ -646,34 +359,38 @@ def pval_col(X, K, i, s):
     return v
 
 
-@njit(cache=True)
-def mechanical(x, sv, cc, slot, n2, y):
+@njit(cache=True, inline="always")
+def mechanical(x, sv, Pi, slot, n2, y):
     """``y = y~ + Pi s``: the mechanical state from the closed one."""
     nsw = sv.size
     for i in range(n2):
         s = x[i]
         for k in range(nsw):
-            s += cc.Pi[slot, i, k] * sv[k]
+            s += Pi[slot, i, k] * sv[k]
         y[i] = s
 
 
 @njit(cache=True)
-def stuck_torn(em, ki, t, y, mode, n2, torn):
-    """Mark the stuck elements whose relative velocity left zero (an input's velocity jump);
-    True if there is one."""
-    z = np.zeros(em.nz)
-    fill_z(t, y, n2, ki, z)
+def torn_at_knot(em, mode, ul, x, n2, R, torn):
+    """Mark the stuck elements an input's velocity jump at a knot tears loose: their relative
+    velocity jumps by ``Beta_j (u'+ - u'-)`` (the bodies' velocities are continuous), beyond the
+    rounding of the two slopes (``ul``: each channel's slope before the knot, ``x``: the closed
+    state after it). True if there is one."""
+    r = em.r
     anyt = False
     for j in range(em.m):
-        if mode[j] == STICK:
-            g = 0.0
-            sc = 0.0
-            for i in range(em.nz):
-                g += em.Gz[j, i] * z[i]
-                sc += abs(em.Gz[j, i] * z[i])
-            if abs(g) > 1e3 * 64.0 * EPS * sc + 1e-300:
-                torn[j] = True
-                anyt = True
+        if mode[j] != STICK:
+            continue
+        jmp = 0.0
+        sc = 0.0
+        for c in range(R):
+            b = em.Gz[j, n2 + r + c]
+            ur = x[n2 + 1 + 4 * c + 1]
+            jmp += b * (ur - ul[c])
+            sc += abs(b) * (abs(ur) + abs(ul[c]))
+        if abs(jmp) > ZERO_ULPS * EPS * sc + 1e-300:
+            torn[j] = True
+            anyt = True
     return anyt
 
 
@@ -686,7 +403,9 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
     x, xb, sv, sb, srow, wrow = w.x, w.xb, w.sv, w.sb, w.srow, w.wrow
     X, Xa, Pc, Sc, stack = w.X, w.Xa, w.Pc, w.Sc, w.stack
     ga, gb, da, db, gtol, xbar = w.ga, w.gb, w.da, w.db, w.gtol, w.xbar
-    Ec, Bc, Yr, Ex, Es, Dr, M4h = cc.Ec, cc.Bc, cc.Yr, cc.Ex, cc.Es, cc.Dr, cc.M4h
+    hv, hd, hp, ul = w.hv, w.hd, w.hp, w.ul
+    Ec, Bc, Yr, Ex, Es, Ea, Dr = cc.Ec, cc.Bc, cc.Yr, cc.Ex, cc.Es, cc.Ea, cc.Dr
+    Ax, Aa, Br, Pi, M2h, M4h, Ah = cc.Ax, cc.Aa, cc.Br, cc.Pi, cc.M2h, cc.M4h, cc.Ah
     m = em.m
     n2 = 2 * em.n
     N = ci.om.size
@@ -694,7 +413,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
     R = ci.R
     nx = n2 + 1 + 4 * R
     om = ci.om
-    enter(ci, t, y, slot, ne, nx, n2, cc, w, za, kz)
+    enter(ci, t, y, slot, ne, nx, n2, Pi, Ex, Es, Dr, Ah, x, sv, ga, da, gtol, za, kz)
     hc = cc.hcell[slot]
     forced = cc.taylor_only[slot]
     # a standard cell: J output intervals (dt_out <= hcell), 1/nsub of one, or hcell
@@ -712,7 +431,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
         nsub = 1
         hstd = hc
     cost2 = 60.0 * nx * nx * nx + J * n2 * (nx + nsw) * nx
-    tknot = next_knot(ci, t) if R > 0 else np.inf
+    tknot = next_knot(R, ci.bk, t) if R > 0 else np.inf
     isub = 0  # with nsub > 1: sub-cells done in the current output interval
     if record and nsub > 1:
         T0 = gridtime(kg - 1, nint, t0, t1, dt_out)
@@ -801,7 +520,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
                     v += Bc[l2, i, k] * abs(x[k])
                 xbar[i] = v
         else:
-            K = taylor(cc, slot, x, sv, om, h, X, nx, n2)
+            K = taylor(Ax, Br, cc.taylor_only, cc.wmax, slot, x, sv, om, h, X, nx, n2)
             counters[7] += 1
             cc.spent[slot] += K * nx * nx
             for i in range(nx):
@@ -816,7 +535,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
         if R > 0:
             # the generator exactly from the coefficients (no drift); at a knot the piece that
             # ends there (its left limit) -- the next piece is taken on below
-            poly_state(ci, tb, xb, n2, tb == tknot)
+            poly_state(R, ci.bk, ci.coef, tb, xb, n2, tb == tknot)
         # ---- the exclusion test --------------------------------------------------------------
         # a function is excluded on the cell when the cubic Hermite interpolant of its values
         # and slopes at both ends stays above the largest error the interpolant can make,
@@ -826,7 +545,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
         need = False
         h4 = h * h * h * h / 384.0
         for e in range(ne):
-            v, d = value_slope(cc, slot, e, xb, sb, om, nx)
+            v, d = value_slope(Ex, Es, Dr, slot, e, xb, sb, om, nx)
             gb[e] = v
             db[e] = d
             bad = za[e] > 0 or forced or v <= gtol[e]
@@ -836,20 +555,22 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
                     m4 += Dr[slot, e, 2 * nx + i] * xbar[i]
                 bad = hermite_min(ga[e], da[e] * h, v, d * h) <= m4 * h4 + gtol[e]
             elif za[e] > 0 and not forced and v > gtol[e]:
-                bad = not deflated_clear(cc, slot, e, x, sv, om, xbar, h, nx)
+                bad = not deflated_clear(Es, Ea, Dr, M2h, M4h, slot, e, x, sv, om, xbar, h,
+                                             nx)
             fire[e] = bad  # (here: "to be searched"; no event has fired yet)
             need = need or bad
         sig = -1.0
         estar = -1
         if need:
             if K == 0:
-                K = taylor(cc, slot, x, sv, om, h, X, nx, n2)
+                K = taylor(Ax, Br, cc.taylor_only, cc.wmax, slot, x, sv, om, h, X, nx, n2)
             counters[8] += 1
-            abs_taylor(cc.Ax, slot, x, h, Xa, K, nx)
+            abs_taylor(Aa, slot, x, h, Xa, K, nx)
             for e in range(ne):
                 if not fire[e]:
                     continue
-                r_ = cell_root(Ex, Es, slot, e, X, Xa, K, nx, sv, om, h, za[e], Pc, Sc, stack)
+                r_ = cell_root(Ex, Es, Ea, slot, e, X, Xa, K, nx, sv, om, h, za[e], Pc, Sc, stack,
+                               hv, hd, hp)
                 if r_ >= 0.0 and (sig < 0.0 or r_ < sig):
                     sig = r_
                     estar = e
@@ -881,7 +602,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
                     for i in range(n2):
                         v = pval_col(X, K, i, sq)
                         for k in range(nsw):
-                            v += cc.Pi[slot, i, k] * srow[k]
+                            v += Pi[slot, i, k] * srow[k]
                         ys[nrow + nj, i] = v
                     ts[nrow + nj] = tj
                     nj += 1
@@ -906,19 +627,20 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
                 if e == estar:
                     fire[e] = True
                     continue
-                v, d = value_slope(cc, slot, e, xb, sb, om, nx)
+                v, d = value_slope(Ex, Es, Dr, slot, e, xb, sb, om, nx)
                 if v > 1e3 * (gtol[e] + abs(d) * h * window) and za[e] == 0:
                     fire[e] = False  # clearly positive at the event
                     continue
-                event_polynomial(Ex, Es, slot, e, X, Xa, K, nx, sv, om, h, Pc, Sc)
+                event_polynomial(Ex, Es, Ea, slot, e, X, Xa, K, nx, sv, om, h, Pc, Sc, hv,
+                                 hd, hp)
                 v = pval(Pc, 0, K, sig)
                 tol_e = 64.0 * EPS * pval(Sc, 0, K, sig) + 1e-300
                 fire[e] = za[e] != 2 and v <= tol_e + abs(pder(Pc, 0, K, sig)) * window
                 if not fire[e]:
-                    r2 = cell_root(Ex, Es, slot, e, X, Xa, K, nx, sv, om, h, za[e], Pc, Sc,
-                                   stack)
+                    r2 = cell_root(Ex, Es, Ea, slot, e, X, Xa, K, nx, sv, om, h, za[e], Pc,
+                                   Sc, stack, hv, hd, hp)
                     fire[e] = r2 >= 0.0 and r2 <= sig + window
-            mechanical(xb, sb, cc, slot, n2, y)
+            mechanical(xb, sb, Pi, slot, n2, y)
             counters[0] = n_cells
             return SUCCESS, te, nrow, kg, True
         # ---- no event in the cell: move on ----------------------------------------------------
@@ -937,7 +659,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
             if nsub > 1:
                 isub += 1
             if kg <= nint and t == gridtime(kg, nint, t0, t1, dt_out):
-                mechanical(x, sv, cc, slot, n2, ys[nrow])
+                mechanical(x, sv, Pi, slot, n2, ys[nrow])
                 ts[nrow] = t
                 for q in range(m):
                     ms[nrow, q] = mode[q]
@@ -946,22 +668,24 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
                 kg += 1
                 isub = 0
         if t >= t1:
-            mechanical(x, sv, cc, slot, n2, y)
+            mechanical(x, sv, Pi, slot, n2, y)
             counters[0] = n_cells
             return SUCCESS, t, nrow, kg, False
         if t == tknot:
             # a knot: the next polynomial piece starts; value, slope or curvature may jump,
             # so the event functions are evaluated afresh (a function pushed below zero, or a
             # stuck element torn loose by a velocity jump, is an event now)
-            mechanical(x, sv, cc, slot, n2, y)
+            mechanical(x, sv, Pi, slot, n2, y)
+            for c in range(R):
+                ul[c] = x[n2 + 1 + 4 * c + 1]  # the slope of the piece that ends here
             for e in range(ne):
                 kz[e] = False
-            enter(ci, t, y, slot, ne, nx, n2, cc, w, za, kz)
-            tknot = next_knot(ci, t)
+            enter(ci, t, y, slot, ne, nx, n2, Pi, Ex, Es, Dr, Ah, x, sv, ga, da, gtol, za, kz)
+            tknot = next_knot(R, ci.bk, t)
             jump = False
             for e in range(ne):
                 fire[e] = ga[e] < -gtol[e]
                 jump = jump or fire[e]
-            if stuck_torn(em, ki, t, y, mode, n2, torn) or jump:
+            if torn_at_knot(em, mode, ul, x, n2, R, torn) or jump:
                 counters[0] = n_cells
                 return SUCCESS, t, nrow, kg, True

@@ -19,10 +19,11 @@ from numba import njit
 
 from ..codes import BOX_FAILED, CHATTERING, EVENT_SLIP, EVENT_STICK, MAX_EVENTS, SUCCESS
 from . import _closed as CL
+from . import _closed_data as CD
 from . import _numerical as NU
 from ._modes import (
     C_BUILDS, C_HITS, C_MISSES, C_SEL, EV_ZERO, FIRED_NONE, FIRED_START, FIRED_TORN,
-    N_COUNTERS, STICK, build_mode, fill_z, find_slot, fired_flag, new_mode_cache, project,
+    N_COUNTERS, STICK, at_rest, build_mode, fill_z, find_slot, fired_flag, new_mode_cache, project,
     select_modes,
 )
 from .contracts import ExactRun
@@ -93,9 +94,9 @@ def _solve(kind, em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells, 
     span = t1 - t0
     mc = new_mode_cache(n, m, nz, slots)
     closed = kind == CLOSED
-    cc = CL.new_closed_cache(slots if closed else 1, slots2 if closed else 1, nx, n2, N,
-                             ne_max, CL.JMAX - 1 if (record and closed) else 1)
-    cw = CL.new_closed_work(nx, N, ne_max)
+    cc = CD.new_closed_cache(slots if closed else 1, slots2 if closed else 1, nx, n2, N,
+                             ne_max, CD.JMAX - 1 if (record and closed) else 1)
+    cw = CL.new_closed_work(nx, N, ne_max, ci.R)
     nw = NU.new_workspace(n2, NU.stages(tab), ne_max, tab)
     # ---- output ---------------------------------------------------------------------------
     nint = max(1, int(math.ceil(span / dt_out - 1e-9))) if record else 1
@@ -145,10 +146,14 @@ def _solve(kind, em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells, 
     counters[C_BUILDS] += 1
     counters[C_MISSES] += 1
     if closed:
-        CL.mode_closed(slot, em, ci, mc, cc, span)
+        CD.mode_closed(slot, em, ci, mc, cc, span)
     diag[0] = max(diag[0], project(z, slot, mode, em, mc.Gi, gw))
     for i in range(n2):
         y[i] = z[i]
+    # an element that starts slipping from rest starts its relative velocity at zero
+    for e in range(mc.nev[slot]):
+        j = mc.einfo[slot, e, 0]
+        kz[e] = mc.einfo[slot, e, 1] == EV_ZERO and at_rest(em, j, z)
     _put_row(ts, ys, ms, isev, 0, t, y, mode, n2, m, False)
     nrow = 1
     kg = 1  # the next output row
@@ -227,7 +232,7 @@ def _solve(kind, em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells, 
                 build_mode(mode, em, slot, mc)
                 counters[C_BUILDS] += 1
                 if closed:
-                    CL.mode_closed(slot, em, ci, mc, cc, span)
+                    CD.mode_closed(slot, em, ci, mc, cc, span)
             diag[0] = max(diag[0], project(z, slot, mode, em, mc.Gi, gw))
             for i in range(n2):
                 y[i] = z[i]

@@ -15,6 +15,8 @@ import numpy as np
 from numba import njit
 
 from . import _closed as CL
+from . import _closed_data as CD
+from ._poly import KMAX
 from ._modes import STICK, build_mode, fill_z, find_slot, new_mode_cache
 from .contracts import ExactRows
 
@@ -131,13 +133,13 @@ def exact_works(em, ki, ci, ts, ys, modes, t_span, gl_x, gl_w):
     nsw = 2 * ci.om.size
     ne = max(3 * m, 1)
     mc = new_mode_cache(n, m, nz, SLOTS)
-    cc = CL.new_closed_cache(SLOTS, 1, nx, n2, ci.om.size, ne, 1)
+    cc = CD.new_closed_cache(SLOTS, 1, nx, n2, ci.om.size, ne, 1)
     works = np.zeros((N, 3))
     z = np.zeros(nz)
     x = np.zeros(nx)
-    X = np.zeros((CL.KMAX, nx))
-    sv = np.zeros(max(nsw, 1))
-    sn = np.zeros(max(nsw, 1))
+    X = np.zeros((KMAX, nx))
+    sv = np.zeros(nsw)
+    sn = np.zeros(nsw)
     yq = np.zeros(n2)
     pw = np.zeros(3)
     mode = np.zeros(max(m, 1), np.int8)
@@ -153,27 +155,28 @@ def exact_works(em, ki, ci, ts, ys, modes, t_span, gl_x, gl_w):
         slot, found = find_slot(mode, m, mc)
         if not found:
             build_mode(mode, em, slot, mc)
-            CL.mode_closed(slot, em, ci, mc, cc, t_span)
+            CD.mode_closed(slot, em, ci, mc, cc, t_span)
         # the closed state at the row
-        CL.set_harmonics(ci.om, ta, sv)
+        CD.set_harmonics(ci.om, ta, sv)
         for i in range(n2):
             s = ys[row, i]
             for k in range(nsw):
                 s -= cc.Pi[slot, i, k] * sv[k]
             x[i] = s
         x[n2] = 1.0
-        CL.poly_state(ci, ta, x, n2)
+        CD.poly_state(ci.R, ci.bk, ci.coef, ta, x, n2, False)
         t = ta
         while t < tb:
             te = min(tb, t + cc.hcell[slot])
             if R > 0:
-                te = min(te, CL.next_knot(ci, t))
+                te = min(te, CD.next_knot(ci.R, ci.bk, t))
             h = te - t
-            K = CL.taylor(cc, slot, x, sv, ci.om, h, X, nx, n2)
+            K = CL.taylor(cc.Ax, cc.Br, cc.taylor_only, cc.wmax, slot, x, sv, ci.om, h, X, nx,
+                          n2)
             for q in range(gl_x.size):
                 sq = 0.5 * (gl_x[q] + 1.0)
                 tq = t + sq * h
-                CL.set_harmonics(ci.om, tq, sn)
+                CD.set_harmonics(ci.om, tq, sn)
                 for i in range(n2):
                     v = CL.pval_col(X, K, i, sq)
                     for k in range(nsw):
@@ -187,7 +190,7 @@ def exact_works(em, ki, ci, ts, ys, modes, t_span, gl_x, gl_w):
             for i in range(nx):
                 x[i] = CL.pval_col(X, K, i, 1.0)
             t = te
-            CL.set_harmonics(ci.om, t, sv)
+            CD.set_harmonics(ci.om, t, sv)
             if R > 0:
-                CL.poly_state(ci, t, x, n2)
+                CD.poly_state(ci.R, ci.bk, ci.coef, t, x, n2, False)
     return works

@@ -70,25 +70,25 @@ def solve_multi(A, B, ns, nrhs):
 
 
 @njit(cache=True)
-def csolve(A, b):
-    """Solve the complex system ``A x = b`` (copies; partial pivoting). Returns ``(x, rcond)``
-    with ``rcond`` the smallest |pivot| over the largest (0: singular)."""
-    n = A.shape[0]
-    M = A.copy()
-    x = b.copy()
+def csolve_into(M, x):
+    """Solve the complex system ``M y = x`` in place (y in x; M is destroyed), partial
+    pivoting by ``|re| + |im|`` (LAPACK's ``cabs1``: no square roots). Returns ``rcond``, the
+    smallest pivot over the largest in that measure (0: singular)."""
+    n = M.shape[0]
     big = 0.0
     small = np.inf
     for k in range(n):
         p = k
-        piv = abs(M[k, k])
+        piv = abs(M[k, k].real) + abs(M[k, k].imag)
         for i in range(k + 1, n):
-            if abs(M[i, k]) > piv:
-                piv = abs(M[i, k])
+            a = abs(M[i, k].real) + abs(M[i, k].imag)
+            if a > piv:
+                piv = a
                 p = i
         big = max(big, piv)
         small = min(small, piv)
         if piv == 0.0:
-            return x, 0.0
+            return 0.0
         if p != k:
             for j in range(n):
                 tmp = M[k, j]
@@ -108,7 +108,7 @@ def csolve(A, b):
         for i in range(k + 1, n):
             s -= M[k, i] * x[i]
         x[k] = s / M[k, k]
-    return x, (small / big if big > 0.0 else 0.0)
+    return small / big if big > 0.0 else 0.0
 
 
 @njit(cache=True)
@@ -206,37 +206,6 @@ def expm(A):
         matmul(R, R, T)
         R[:, :] = T
     return R
-
-
-@njit(cache=True)
-def spectral_bound(A):
-    """An upper bound of the spectral radius: ``min_k ||A^k||_1^(1/k)``, k = 1, 2, 4, ..., 64.
-
-    Gelfand: every term bounds rho(A) and they converge to it; k = 64 limits the overestimate
-    for a non-normal matrix to ``kappa^(1/64)``. The powers are kept normalized (their log
-    scale tracked) so stiff systems cannot overflow.
-    """
-    n = A.shape[0]
-    nrm = norm1(A)
-    if nrm == 0.0:
-        return 0.0
-    P = A / nrm
-    logc = math.log(nrm)  # A^k = exp(logc) P, ||P||_1 = 1
-    best = nrm
-    T = np.empty((n, n))
-    k = 1.0
-    for _ in range(6):
-        matmul(P, P, T)
-        t = norm1(T)
-        k *= 2.0
-        if t == 0.0:
-            return 0.0  # nilpotent
-        logc = 2.0 * logc + math.log(t)
-        best = min(best, math.exp(logc / k))
-        for i in range(n):
-            for j in range(n):
-                P[i, j] = T[i, j] / t
-    return best
 
 
 @njit(cache=True)

@@ -71,21 +71,27 @@ def rowscale(R, k, z):
     return s
 
 
-#: the per-run cache of modes: hashed keys, full mode vectors, LRU stamps (-1: empty) and a
-#: clock, then each slot's rows over z (see `build_mode`)
-ModeCache = namedtuple("ModeCache", ["keys", "modes", "used", "clock", "F", "Acc", "Ev",
-                                     "einfo", "nev", "Gi"])
+#: the per-run cache of modes: hashed keys, full mode vectors, LRU stamps (-1: empty), the
+#: counters ``clock = [lookups, slots filled, tombstones]``, the open-addressing hash table
+#: ``index`` (slot, -1 empty, -2 deleted), then each slot's rows over z (see `build_mode`)
+ModeCache = namedtuple("ModeCache", ["keys", "modes", "used", "clock", "index", "F", "Acc",
+                                     "Ev", "einfo", "nev", "Gi"])
 
 
 @njit(cache=True)
 def new_mode_cache(n, m, nz, slots):
     mm = max(m, 1)
     ne = max(3 * m, 1)
+    T = 1
+    while T < 2 * slots:
+        T *= 2
+    # the rows uninitialized: `build_mode` writes every entry it reads
     return ModeCache(np.zeros(slots, np.int64), np.zeros((slots, mm), np.int8),
-                     np.full(slots, -1, np.int64), np.zeros(1, np.int64),
-                     np.zeros((slots, mm, nz)), np.zeros((slots, n, nz)),
-                     np.zeros((slots, ne, nz)), np.zeros((slots, ne, 2), np.int64),
-                     np.zeros(slots, np.int64), np.zeros((slots, mm, mm)))
+                     np.full(slots, -1, np.int64), np.zeros(3, np.int64),
+                     np.full(T, -1, np.int64),
+                     np.empty((slots, mm, nz)), np.empty((slots, n, nz)),
+                     np.empty((slots, ne, nz)), np.empty((slots, ne, 2), np.int64),
+                     np.zeros(slots, np.int64), np.empty((slots, mm, mm)))
 
 
 @njit(cache=True, inline="always")
@@ -93,7 +99,7 @@ def fill_z(t, y, n2, ki, z):
     """``z = [y, u, u', u'', 1]`` at time t."""
     for i in range(n2):
         z[i] = y[i]
-    input_eval(ki.harm, ki.knots, ki.coef, ki.delays, t, z, n2)
+    input_eval(ki.om, ki.Om, ki.knots, ki.coef, ki.delays, t, z, n2)
     z[z.size - 1] = 1.0
 
 
@@ -112,15 +118,27 @@ def mode_hash(mode, m):
 
 
 @njit(cache=True)
+def _insert(index, h, s):
+    T = index.size
+    i = h & (T - 1)
+    while index[i] >= 0:
+        i = (i + 1) & (T - 1)
+    index[i] = s
+
+
+@njit(cache=True)
 def find_slot(mode, m, mc):
-    """``(slot, found)``: the slot holding ``mode``, or the least recently used one (to be
-    rebuilt). ``used[s] < 0`` marks an empty slot; ``clock[0]`` counts lookups (LRU stamps)."""
-    keys, modes, used, clock = mc.keys, mc.modes, mc.used, mc.clock
+    """``(slot, found)``: the slot holding ``mode``, or the one to (re)build it in -- a free
+    slot, else the least recently used. A hash table with linear probing finds a mode in O(1)
+    whatever the number of slots; ``used`` holds LRU stamps (``clock[0]`` counts lookups)."""
+    keys, modes, used, clock, index = mc.keys, mc.modes, mc.used, mc.clock, mc.index
+    T = index.size
     h = mode_hash(mode, m)
     clock[0] += 1
-    oldest = 0
-    for s in range(keys.size):
-        if used[s] >= 0 and keys[s] == h:
+    i = h & (T - 1)
+    while index[i] != -1:
+        s = index[i]
+        if s >= 0 and keys[s] == h:
             same = True
             for j in range(m):
                 if modes[s, j] != mode[j]:
@@ -129,13 +147,34 @@ def find_slot(mode, m, mc):
             if same:
                 used[s] = clock[0]
                 return s, True
-        if used[s] < used[oldest]:
-            oldest = s
-    keys[oldest] = h
+        i = (i + 1) & (T - 1)
+    # a miss: a free slot, or evict the least recently used one
+    if clock[1] < keys.size:
+        s = clock[1]
+        clock[1] += 1
+    else:
+        s = 0
+        for q in range(keys.size):
+            if used[q] < used[s]:
+                s = q
+        i = keys[s] & (T - 1)
+        while index[i] != s:
+            i = (i + 1) & (T - 1)
+        index[i] = -2
+        clock[2] += 1
+        if clock[2] > keys.size // 2:  # too many tombstones: rebuild the table
+            for q in range(T):
+                index[q] = -1
+            for q in range(keys.size):
+                if q != s:
+                    _insert(index, keys[q], q)
+            clock[2] = 0
+    keys[s] = h
     for j in range(m):
-        modes[oldest, j] = mode[j]
-    used[oldest] = clock[0]
-    return oldest, False
+        modes[s, j] = mode[j]
+    used[s] = clock[0]
+    _insert(index, h, s)
+    return s, False
 
 
 @njit(cache=True)
@@ -248,6 +287,12 @@ def build_mode(mode, em, slot, mc):
 
 
 @njit(cache=True)
+def at_rest(em, j, z):
+    """Whether element j's relative velocity is zero within rounding at z."""
+    return abs(rowdot(em.Gz, j, z)) <= TOL_ULPS * EPS * rowscale(em.Gz, j, z)
+
+
+@njit(cache=True)
 def select_modes(z, mode_old, fired, em, mode_new, fb, ib, Gw, Fw, aw):
     """The modes after an event (or at the start), decided jointly.
 
@@ -272,7 +317,6 @@ def select_modes(z, mode_old, fired, em, mode_new, fb, ib, Gw, Fw, aw):
     m = em.m
     for j in range(m):
         g = rowdot(em.Gz, j, z)
-        tol = TOL_ULPS * EPS * rowscale(em.Gz, j, z)
         nrm = rowdot(em.Nz, j, z)
         if em.load[j] != 0 and (fired[j] == FIRED_LIFT or (
                 mode_old[j] == LIFTED and fired[j] != FIRED_CONTACT)
@@ -283,7 +327,7 @@ def select_modes(z, mode_old, fired, em, mode_new, fb, ib, Gw, Fw, aw):
         elif fired[j] == FIRED_DOWN:
             mode_new[j] = -1
         elif fired[j] == FIRED_START or fired[j] == FIRED_TORN or mode_old[j] == LIFTED:
-            mode_new[j] = STICK if abs(g) <= tol else (1 if g > 0.0 else -1)
+            mode_new[j] = STICK if at_rest(em, j, z) else (1 if g > 0.0 else -1)
         elif fired[j] == FIRED_NONE and mode_old[j] != STICK:
             mode_new[j] = mode_old[j]
         else:

@@ -62,7 +62,7 @@ def new_workspace(n2, nst, ne, tab):
 def _z(t, y, n2, ki, z):
     for i in range(n2):
         z[i] = y[i]
-    input_eval(ki.harm, ki.knots, ki.coef, ki.delays, t, z, n2)
+    input_eval(ki.om, ki.Om, ki.knots, ki.coef, ki.delays, t, z, n2)
     z[z.size - 1] = 1.0
 
 
@@ -190,7 +190,6 @@ def advance(em, ki, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slot, n
     h_abs = initial_step(h0, d1, d2, 7, t1 - t, max_step)
     exponent = -1.0 / 8.0
     n_steps = counters[0]
-    first = True
     gw = nw.gw
     stuck = False
     for j in range(em.m):
@@ -363,7 +362,6 @@ def advance(em, ki, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slot, n
                 K[0, i] = K[nst, i]
             for e in range(ne):
                 ga[e] = smp[e, 8]
-            first = False
             if stuck:
                 # back onto g_S = 0 (the integrator drifts off at its tolerance), and f again
                 _z(t, y, n2, ki, z)

@@ -55,7 +55,7 @@ def _row(L, k, z):
 
 
 @njit(cache=True, inline="always")
-def rhs(t, y, n, m, r, L, Wm, G, fs, fk, eharm, eknots, ecoef, edelays, tcode, tpar,
+def rhs(t, y, n, m, r, L, Wm, G, fs, fk, eom, eOm, eknots, ecoef, edelays, tcode, tpar,
         z, rv, F, fb, ib, Gw, out, k):
     """``out[k, :] = f(t, y)`` for treatment ``tcode``. Leaves ``z = [q, v, u, u', u'']`` in ``z``, the friction-free accelerations
     and the relative velocities in ``rv``, the friction forces in ``F``.
@@ -67,7 +67,7 @@ def rhs(t, y, n, m, r, L, Wm, G, fs, fk, eharm, eknots, ecoef, edelays, tcode, t
     """
     for i in range(2 * n):
         z[i] = y[i]
-    input_eval(eharm, eknots, ecoef, edelays, t, z, 2 * n)
+    input_eval(eom, eOm, eknots, ecoef, edelays, t, z, 2 * n)
     nz = 2 * n + 2 * r  # acceleration and velocity rows do not depend on u''
     for r_ in range(n + m):
         s = 0.0
@@ -194,7 +194,7 @@ def _rk_solve(km, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
     False only the first and last rows are kept.
     """
     L, Wm, G, fs, fk = km.L, km.Wm, km.G, km.fs, km.fk
-    eharm, eknots, ecoef, edelays = exc.harm, exc.knots, exc.coef, exc.delays
+    eom, eOm, eknots, ecoef, edelays = exc.om, exc.Om, exc.knots, exc.coef, exc.delays
     z, rv, F, fb, ib, Gw = make_work(km)
     n = km.n
     m = km.m
@@ -206,7 +206,7 @@ def _rk_solve(km, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
     ynew = np.empty(ny)
     err = np.empty(ny)
     y = y0.copy()
-    rhs(t0, y, n, m, r, L, Wm, G, fs, fk, eharm, eknots, ecoef, edelays, tcode, tpar,
+    rhs(t0, y, n, m, r, L, Wm, G, fs, fk, eom, eOm, eknots, ecoef, edelays, tcode, tpar,
         z, rv, F, fb, ib, Gw, Kst, 0)
     nfev = 1
     if first_step > 0.0:
@@ -223,7 +223,7 @@ def _rk_solve(km, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
         h0 = initial_step_h0(d0, d1, interval)
         for i in range(ny):
             ytmp[i] = y[i] + h0 * Kst[0, i]
-        rhs(t0 + h0, ytmp, n, m, r, L, Wm, G, fs, fk, eharm, eknots, ecoef, edelays, tcode,
+        rhs(t0 + h0, ytmp, n, m, r, L, Wm, G, fs, fk, eom, eOm, eknots, ecoef, edelays, tcode,
             tpar, z, rv, F, fb, ib, Gw, Kst, ns)
         nfev += 1
         for i in range(ny):
@@ -269,14 +269,14 @@ def _rk_solve(km, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
                     for j in range(s):
                         acc += A[s, j] * Kst[j, i]
                     ytmp[i] = y[i] + h * acc
-                rhs(t + C[s] * h, ytmp, n, m, r, L, Wm, G, fs, fk, eharm, eknots, ecoef, edelays,
+                rhs(t + C[s] * h, ytmp, n, m, r, L, Wm, G, fs, fk, eom, eOm, eknots, ecoef, edelays,
                     tcode, tpar, z, rv, F, fb, ib, Gw, Kst, s)
             for i in range(ny):
                 acc = 0.0
                 for j in range(ns):
                     acc += B[j] * Kst[j, i]
                 ynew[i] = y[i] + h * acc
-            rhs(t + h, ynew, n, m, r, L, Wm, G, fs, fk, eharm, eknots, ecoef, edelays, tcode,
+            rhs(t + h, ynew, n, m, r, L, Wm, G, fs, fk, eom, eOm, eknots, ecoef, edelays, tcode,
                 tpar, z, rv, F, fb, ib, Gw, Kst, ns)
             nfev += ns
             for i in range(ny):
@@ -336,7 +336,7 @@ def rk_solve_karnopp(km, exc, tpar, A, B, C, E, error_order, t0, t1, y0,
 @njit(cache=True, inline="always")
 def _evaluate_rows(km, exc, tcode, tpar, ts, ys):
     L, Wm, G, fs, fk = km.L, km.Wm, km.G, km.fs, km.fk
-    eharm, eknots, ecoef, edelays = exc.harm, exc.knots, exc.coef, exc.delays
+    eom, eOm, eknots, ecoef, edelays = exc.om, exc.Om, exc.knots, exc.coef, exc.delays
     z, rv, F, fb, ib, Gw = make_work(km)
     N = ts.size
     n, m, r = km.n, km.m, km.r
@@ -351,7 +351,7 @@ def _evaluate_rows(km, exc, tcode, tpar, ts, ys):
     for k in range(N):
         for i in range(ny):
             y[i] = ys[k, i]
-        rhs(ts[k], y, n, m, r, L, Wm, G, fs, fk, eharm, eknots, ecoef, edelays, tcode, tpar,
+        rhs(ts[k], y, n, m, r, L, Wm, G, fs, fk, eom, eOm, eknots, ecoef, edelays, tcode, tpar,
             z, rv, F, fb, ib, Gw, dy, 0)
         for i in range(r):
             u[k, i] = z[2 * n + i]
@@ -367,7 +367,7 @@ def _evaluate_rows(km, exc, tcode, tpar, ts, ys):
 @njit(cache=True, inline="always")
 def _work_integrals(km, exc, tcode, tpar, A, B, C, ts, ys, hs):
     L, Wm, G, fs, fk = km.L, km.Wm, km.G, km.fs, km.fk
-    eharm, eknots, ecoef, edelays = exc.harm, exc.knots, exc.coef, exc.delays
+    eom, eOm, eknots, ecoef, edelays = exc.om, exc.Om, exc.knots, exc.coef, exc.delays
     z, rv, F, fb, ib, Gw = make_work(km)
     N = ts.size
     n, m, r = km.n, km.m, km.r
@@ -396,7 +396,7 @@ def _work_integrals(km, exc, tcode, tpar, A, B, C, ts, ys, hs):
                     for j in range(s):
                         a_ += A[s, j] * Kst[j, i]
                     ytmp[i] = y[i] + h * a_
-            rhs(ts[k] + C[s] * h, ytmp, n, m, r, L, Wm, G, fs, fk, eharm, eknots, ecoef, edelays,
+            rhs(ts[k] + C[s] * h, ytmp, n, m, r, L, Wm, G, fs, fk, eom, eOm, eknots, ecoef, edelays,
                 tcode, tpar, z, rv, F, fb, ib, Gw, Kst, s)
             p = powers(km, z, rv, F)
             for c_ in range(3):

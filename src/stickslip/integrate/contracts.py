@@ -19,8 +19,9 @@ Every quantity the right-hand side needs is linear in ``z = [q, v, u, u', u'']``
 ``Wm = M^-1 Wf`` (n, m), ``G = Wf^T M^-1 Wf`` the Delassus matrix (m, m), ``fs``/``fk`` static
 limits and kinetic forces (m,), ``cd`` damper coefficients (md,).
 
-`KernelInput` -- the track input: a sum of harmonics (``harm`` rows ``[amplitude, omega,
-phase]``) plus a piecewise cubic (``knots`` (K+1,), ``coef`` (K+2, 4) rows ``[a0, a1, a2, a3]``:
+`KernelInput` -- the track input: a sum of harmonics (frequencies ``om`` (N,); ``Om`` (3r, 2N)
+maps ``s = [sin w_k t, cos w_k t]_k`` to their part of ``[u, u', u'']``, every channel's delay
+and every phase folded in) plus a piecewise cubic (``knots`` (K+1,), ``coef`` (K+2, 4) rows ``[a0, a1, a2, a3]``:
 row 0 before the first knot, row i+1 on ``[t_i, t_{i+1})`` in ``d = t - t_i``, the last after
 the last knot); either part may be empty. ``delays`` (r,): channel i sees ``x(t - delays[i])``.
 """
@@ -32,7 +33,7 @@ from collections import namedtuple
 KernelModel = namedtuple("KernelModel", ["L", "Wm", "G", "fs", "fk", "cd", "n", "m", "r", "p",
                                          "md"])
 
-KernelInput = namedtuple("KernelInput", ["harm", "knots", "coef", "delays"])
+KernelInput = namedtuple("KernelInput", ["om", "Om", "knots", "coef", "delays"])
 
 #: what a Runge-Kutta kernel returns: accepted times (N,), states (N, 2n), counters, status
 RKRun = namedtuple("RKRun", ["ts", "ys", "n_steps", "n_rejected", "nfev", "status"])
@@ -52,9 +53,8 @@ Rows = namedtuple("Rows", ["u", "du", "acc", "vrel", "Ff"])
 ExactModel = namedtuple("ExactModel", ["A0", "Gz", "C0", "Ls", "Lk", "Nz", "load", "Vf", "Tf",
                                        "Tv", "Dv", "cd", "Wm", "G", "wgt", "n", "m", "r", "nz"])
 
-#: the input as the closed-form propagator sees it: the harmonics' frequencies ``om`` (N,),
-#: ``Om`` (3r, 2N) mapping ``s = [sin w_k t, cos w_k t]_k`` to their part of ``[u, u', u'']``,
-#: the polynomial part (``knots``, ``coef`` as in `KernelInput`; ``bk`` (R, K+1) the knot times
+#: the input as the closed-form propagator sees it: ``om``, ``Om`` as in `KernelInput`, the
+#: polynomial part (``knots``, ``coef`` as in `KernelInput`; ``bk`` (R, K+1) the knot times
 #: each channel sees, ``knots + delay``, computed once so that every piece starts at one
 #: representable time), the channel delays and ``R``: the number of channels with a
 #: polynomial part (0 or r)

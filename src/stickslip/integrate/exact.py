@@ -3,14 +3,14 @@
 Python side only: the arrays the kernels read (`ExactModel`, `ClosedInput`, `KernelInput`),
 the checks that no input can make the solve run out of time resolution or memory, timing, and
 the `RunOutput`. The one event loop is compiled (``_exact_loop.py``) with its two propagators:
-the closed form (``_closed.py``: harmonic and piecewise-polynomial inputs, exact) and DOP853
-(``_numerical.py``, ``Exact(propagation="numerical")``, the cross-check). The method and its
-guarantees: ``docs/exact.md``.
+the closed form (``_closed_data.py`` per mode, ``_closed.py`` per cell: harmonic and
+piecewise-polynomial inputs, exact) and DOP853 (``_numerical.py``,
+``Exact(propagation="numerical")``, the cross-check). The method and its guarantees:
+``docs/exact.md``.
 """
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
@@ -21,14 +21,17 @@ from ..result import RunOutput
 from . import _exact_loop as EL
 from . import _exact_rows as ER
 from . import _numerical as NU
-from ._closed import H_RHO, JMAX
+from ._closed_data import H_RHO, JMAX
 from ._warm import once
 from .contracts import EXACT_COUNTERS, EXACT_DIAG, ClosedInput, ExactModel
 
-#: level-1 mode slots (3^m modes exist; a run visits few) and the memory the level-2
-#: propagators may take
-MODE_SLOTS = 64
-LEVEL2_BYTES = 64e6
+#: the address space the per-mode caches may reserve (level 1: every mode's rows; level 2:
+#: the cached propagators of the modes that pay for them). 3^m modes exist, a run visits a
+#: few hundred; memory is touched only for the slots a run fills
+LEVEL1_BYTES = 256e6
+LEVEL2_BYTES = 256e6
+MODE_SLOTS = (64, 1024)
+LEVEL2_SLOTS = (4, 256)
 #: the most memory the output rows may take before a run is refused
 ROWS_BYTES = 4e9
 
@@ -48,20 +51,17 @@ def solve(system, excitation, treatment, s) -> RunOutput:
     _check_grid(system, treatment, s, ki)
     y0 = np.array(s.y0, dtype=float)
     tr = treatment
-    nx = 2 * em.n + 1 + 4 * ci.R
-    per2 = (JMAX - 1 if s.record else 1) * 2 * em.n * (nx + 2 * ci.om.size) * 8 + 2 * nx * nx * 8
-    slots2 = int(max(1, min(16, LEVEL2_BYTES // per2)))
+    slots, slots2 = cache_slots(em, ci, s.record)
     if prop == "expm":
         args = (em, ki, ci)
-        rest = (tr.max_events, s.max_steps, tr.max_chatter, tr.chatter_window, MODE_SLOTS,
-                slots2)
+        rest = (tr.max_events, s.max_steps, tr.max_chatter, tr.chatter_window, slots, slots2)
         kernel = EL.solve_closed
         integrator = "expm"
     else:
         tab = NU.dop853_tableau()
         hmax = H_RHO / _omega_c(system, ki, s.t0, s.t1)
         args = (em, ki, ci)
-        rest = (tr.max_events, s.max_steps, tr.max_chatter, tr.chatter_window, MODE_SLOTS,
+        rest = (tr.max_events, s.max_steps, tr.max_chatter, tr.chatter_window, slots,
                 s.rtol, s.atol, hmax, tab)
         kernel = EL.solve_numerical
         integrator = "dop853"
@@ -98,6 +98,18 @@ def solve(system, excitation, treatment, s) -> RunOutput:
     )
 
 
+def cache_slots(em, ci, record) -> tuple[int, int]:
+    """Level-1 and level-2 cache slots: as many as ``LEVEL1_BYTES``/``LEVEL2_BYTES`` hold,
+    within ``MODE_SLOTS``/``LEVEL2_SLOTS``."""
+    n2, m, N = 2 * em.n, em.m, ci.om.size
+    nx, ne, nsw = n2 + 1 + 4 * ci.R, max(3 * m, 1), 2 * N
+    per1 = 8 * (m * em.nz + em.n * em.nz + ne * em.nz + 2 * ne + m * m  # mode rows
+                + nx * nx + 2 * n2 * nsw + ne * (6 * nx + nsw + 3))  # closed-form data
+    per2 = 8 * ((JMAX - 1 if record else 1) * n2 * (nx + 2 * N) + 2 * nx * nx + 2 * N)
+    clamp = lambda v, lim: int(max(lim[0], min(lim[1], v)))  # noqa: E731
+    return clamp(LEVEL1_BYTES // per1, MODE_SLOTS), clamp(LEVEL2_BYTES // per2, LEVEL2_SLOTS)
+
+
 def exact_model(system) -> ExactModel:
     """The `ExactModel` of a System: its kernel rows with a constant column appended."""
     km = system.kernel_model()
@@ -119,32 +131,20 @@ def exact_model(system) -> ExactModel:
 
 
 def closed_input(ki, r) -> ClosedInput:
-    """The `ClosedInput` of a `KernelInput`: each harmonic ``A sin(w t + phi)`` seen by channel
-    c as ``A sin(w t + phi - w tau_c)`` is ``A cos(th) sin(w t) + A sin(th) cos(w t)``, with
-    its derivatives, one [sin, cos] pair per harmonic shared by all channels."""
-    H = ki.harm.shape[0]
-    Om = np.zeros((3 * r, 2 * H))
-    for h in range(H):
-        A, w, phi = ki.harm[h]
-        for i, tau in enumerate(ki.delays):
-            th = phi - w * tau
-            cs, sn = math.cos(th), math.sin(th)
-            Om[i, 2 * h], Om[i, 2 * h + 1] = A * cs, A * sn
-            Om[r + i, 2 * h], Om[r + i, 2 * h + 1] = -A * w * sn, A * w * cs
-            Om[2 * r + i, 2 * h], Om[2 * r + i, 2 * h + 1] = -A * w * w * cs, -A * w * w * sn
+    """The `ClosedInput` of a `KernelInput`: its harmonics, and the knot times each channel
+    sees."""
     R = r if ki.knots.size else 0
     bk = np.ascontiguousarray(ki.knots[None, :] + ki.delays[:R, None]) if R else \
         np.zeros((0, 0))
-    return ClosedInput(np.ascontiguousarray(ki.harm[:, 1]), Om, ki.knots, ki.coef, bk,
-                       ki.delays, R)
+    return ClosedInput(ki.om, ki.Om, ki.knots, ki.coef, bk, ki.delays, R)
 
 
 def _omega_c(system, ki, t0, t1) -> float:
     """Highest undamped natural frequency of the friction-free structure, or the highest track
     harmonic, or ``1 / (t1 - t0)`` (rad/s)."""
     w_c = max(system.omega_max, 1.0 / (t1 - t0))
-    if ki.harm.shape[0]:
-        w_c = max(w_c, float(ki.harm[:, 1].max()))
+    if ki.om.size:
+        w_c = max(w_c, float(ki.om.max()))
     if ki.knots.size > 1:
         w_c = max(w_c, 1.0 / float(np.diff(ki.knots).min()))
     return w_c
@@ -160,7 +160,7 @@ def _check_grid(system, treatment, s, ki) -> None:
         raise ModelError(
             f"`dt_out` ({treatment.dt_out:g} s) is below the time resolution at t = {tmax:g} s "
             f"({np.spacing(tmax):.3g} s between representable times): increase dt_out or "
-            "shift the time span towards 0.")
+            "shift `t_span` towards 0.")
     h = H_RHO / _omega_c(system, ki, s.t0, s.t1)
     if h <= res:
         raise ModelError(

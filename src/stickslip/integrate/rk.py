@@ -44,7 +44,6 @@ def solve(system, excitation, treatment, s) -> RunOutput:
     km = system.kernel_model()
     exc = kernel_input(excitation, system.input_delays)
     tpar = _parameters(treatment)
-    n = system.n_dof
     A, B, C, E = (np.array(x) for x in (tab.a, tab.b, tab.c, tab.e))
     # one compiled signature for every structure: sizes are run-time values (a kernel
     # specialized per shape ran 11 % faster on the seed's tanh case but compiled for 15-30 s

@@ -1,0 +1,324 @@
+"""Per-mode data of the closed-form propagator (compiled): the mode as an exact linear system,
+its particular solutions, its event rows and bounds, its cached propagators.
+
+In a friction mode the structure is linear and time-invariant: ``y' = A y + f + B w(t)`` (y =
+[q, v], w = [u, u', u''], f the slip forces). Its input is a sum of harmonics plus a piecewise
+cubic, and both have closed-form responses:
+
+* harmonics: the particular solution ``Pi s(t)``, ``s = [sin w_k t, cos w_k t]_k``, with
+  ``(i w_k I - A) P_k = B beta_k``. As ``A = [[0, I], [Aq, Av]]``, ``P_k = [p, i w_k p]`` with
+  ``(-w_k^2 I - i w_k Av - Aq) p = b_k``: one n x n complex solve per harmonic and mode, so the
+  cost per mode is O(N n^3) with n the DOFs (not the exponential of a state that grows by two
+  per harmonic). A harmonic at (or within 1e-7 of) a natural frequency of the mode has no such
+  solution (resonance): it stays a forcing term, propagated with its secular growth by the
+  mode's Taylor series (``Br``);
+* the piecewise cubic: the generator ``p_c = [u_c, u_c', u_c'', u_c''']`` of each channel's
+  polynomial part is part of the state; between its knots it is exact, at a knot it takes the
+  next piece's values (exact, from the coefficients).
+
+So the state is ``x = [y~, 1, p_1 .. p_R]`` with ``y~ = y - Pi s`` and ``x' = At x`` exactly
+(`mode_closed`), and every event function is ``g = Ex x + Es s``. A mode whose stuck set leaves
+a free rigid-body motion has zero eigenvalues: nothing here divides by them (the particular
+solutions need ``i w`` off the spectrum only, w > 0; the exponential and the Taylor series are
+exact for any At).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import namedtuple
+
+import numpy as np
+from numba import njit
+
+from ._linalg import csolve_into, expm, matmul, norm1
+
+H_RHO = 0.5  # cell length times the spectral bound: every component turns by <= 0.5 rad
+CHEAP2 = 2e4  # cached propagators costing fewer flops than this are built at once
+JMAX = 32  # most output rows one standard cell spans
+RES_RCOND = 1e-7  # a harmonic this close to a mode's natural frequency is resonant
+
+#: level-1 data of each mode slot (`mode_closed`) and the pool of level-2 propagators
+#: (`mode_level2`): ``l2of[slot]`` / ``owner2[l2]`` link them, ``spent`` counts the Taylor work a
+#: mode has cost (ski rental: its propagators are built once they would have paid off)
+ClosedCache = namedtuple("ClosedCache", [
+    "Ax", "Aa", "Pi", "Br", "Ex", "Es", "Ea", "Dr", "M2h", "M4h", "Ah", "rho", "wmax", "hcell",
+    "taylor_only",
+    "spent", "l2of", "owner2", "used2", "Ec", "Bc", "Yr", "rotc", "rots", "J2", "hc2"])
+
+
+@njit(cache=True)
+def new_closed_cache(slots, slots2, nx, n2, N, ne, jrows):
+    """The caches, uninitialized where every entry is written before it is read (untouched
+    memory costs nothing: a run pays only for the slots it fills)."""
+    nsw = 2 * N
+    e = np.empty
+    return ClosedCache(
+        e((slots, nx, nx)), e((slots, nx, nx)), e((slots, n2, nsw)), e((slots, n2, nsw)),
+        e((slots, ne, nx)), e((slots, ne, nsw)), e((slots, ne, N)), e((slots, ne, 5 * nx)),
+        e((slots, ne)), e((slots, ne)), e((slots, ne)), np.zeros(slots), np.zeros(slots),
+        np.zeros(slots), np.zeros(slots, np.bool_), np.zeros(slots),
+        np.full(slots, -1, np.int64), np.full(slots2, -1, np.int64), np.zeros(slots2, np.int64),
+        e((slots2, nx, nx)), e((slots2, nx, nx)),
+        e((slots2, jrows, nx + 2 * N, n2)), e((slots2, N)),
+        e((slots2, N)), np.zeros(slots2, np.int64), np.zeros(slots2))
+
+
+@njit(cache=True)
+def mode_closed(slot, em, ci, mc, cc, t_span):
+    """Level-1 closed-form data of the mode in ``slot`` (its z-rows ``Acc``, ``Ev`` built):
+    ``Ax`` (At over x) and ``Aa = |At|``, ``Pi`` (particular solutions), ``Br`` (resonant
+    forcing, y~' += Br s), ``Ex``/``Es`` (event rows over x and s) and ``Ea`` (each harmonic's
+    amplitude in each event function), ``Dr`` (per event function ``[Ex At, |Ex At^2|,
+    |Ex At^4|, Ex At^2, Ex At^3]``: its derivatives' rows and their bounds' rows),
+    ``M2h``/``M4h``/``Ah`` (the harmonics' bounds of those derivatives and the size of each
+    event function), ``rho`` (a bound of At's spectral radius), the cell length ``hcell`` and
+    ``taylor_only`` (a resonant harmonic: no cached propagators)."""
+    Acc, Ev, nev = mc.Acc, mc.Ev, mc.nev
+    Ax, Pi, Br, Ex, Es, Ea, Dr = cc.Ax, cc.Pi, cc.Br, cc.Ex, cc.Es, cc.Ea, cc.Dr
+    n = em.n
+    n2 = 2 * n
+    r = em.r
+    nz = em.nz
+    N = ci.om.size
+    R = ci.R
+    nx = n2 + 1 + 4 * R
+    U = n2  # z columns of u, u', u''
+    for i in range(nx):
+        for k in range(nx):
+            Ax[slot, i, k] = 0.0
+    for i in range(n):
+        Ax[slot, i, n + i] = 1.0
+        for k in range(n2):
+            Ax[slot, n + i, k] = Acc[slot, i, k]
+        Ax[slot, n + i, n2] = Acc[slot, i, nz - 1]
+        for c in range(R):
+            base = n2 + 1 + 4 * c
+            Ax[slot, n + i, base] = Acc[slot, i, U + c]
+            Ax[slot, n + i, base + 1] = Acc[slot, i, U + r + c]
+            Ax[slot, n + i, base + 2] = Acc[slot, i, U + 2 * r + c]
+    for c in range(R):
+        base = n2 + 1 + 4 * c
+        Ax[slot, base, base + 1] = 1.0
+        Ax[slot, base + 1, base + 2] = 1.0
+        Ax[slot, base + 2, base + 3] = 1.0
+    for i in range(nx):
+        for k in range(nx):
+            cc.Aa[slot, i, k] = abs(Ax[slot, i, k])
+    # particular solutions of the harmonics: P = [p, i w p], (-w^2 I - i w Av - Aq) p = b
+    D = np.empty((n, n), np.complex128)
+    p = np.empty(n, np.complex128)
+    resonant = False
+    wmax = 0.0
+    for k in range(N):
+        w = ci.om[k]
+        for i in range(n):
+            for j in range(n):
+                D[i, j] = -Acc[slot, i, j] - 1j * w * Acc[slot, i, n + j]
+            D[i, i] -= w * w
+        amp = 0.0
+        for i in range(n):
+            sr = 0.0
+            si = 0.0
+            for j in range(3 * r):
+                a = Acc[slot, i, U + j]
+                sr += a * ci.Om[j, 2 * k + 1]  # b = (cos column) - i (sin column)
+                si -= a * ci.Om[j, 2 * k]
+            p[i] = sr + 1j * si
+            amp = max(amp, abs(sr) + abs(si))
+        if amp > 0.0:
+            wmax = max(wmax, w)
+        for i in range(n2):
+            Br[slot, i, 2 * k] = 0.0
+            Br[slot, i, 2 * k + 1] = 0.0
+        # Re(b e^{iwt}) = Re b cos - Im b sin: kept as forcing if the solve is singular
+        for i in range(n):
+            Br[slot, n + i, 2 * k] = -p[i].imag
+            Br[slot, n + i, 2 * k + 1] = p[i].real
+        rc = csolve_into(D, p)
+        if rc < RES_RCOND and amp > 0.0:
+            resonant = True
+            for i in range(n2):
+                Pi[slot, i, 2 * k] = 0.0
+                Pi[slot, i, 2 * k + 1] = 0.0
+        else:
+            for i in range(n):
+                pv = 1j * w * p[i]
+                Pi[slot, i, 2 * k] = -p[i].imag
+                Pi[slot, i, 2 * k + 1] = p[i].real
+                Pi[slot, n + i, 2 * k] = -pv.imag
+                Pi[slot, n + i, 2 * k + 1] = pv.real
+                Br[slot, n + i, 2 * k] = 0.0
+                Br[slot, n + i, 2 * k + 1] = 0.0
+    cc.taylor_only[slot] = resonant
+    # event rows over x and over s
+    ne = nev[slot]
+    for e in range(ne):
+        for k in range(nx):
+            Ex[slot, e, k] = 0.0
+        for k in range(n2):
+            Ex[slot, e, k] = Ev[slot, e, k]
+        Ex[slot, e, n2] += Ev[slot, e, nz - 1]
+        for c in range(R):
+            base = n2 + 1 + 4 * c
+            Ex[slot, e, base] = Ev[slot, e, U + c]
+            Ex[slot, e, base + 1] = Ev[slot, e, U + r + c]
+            Ex[slot, e, base + 2] = Ev[slot, e, U + 2 * r + c]
+        # Es = Ev_y Pi + Ev_w Om, row by row (contiguous, vectorized)
+        for c in range(2 * N):
+            Es[slot, e, c] = 0.0
+        for i in range(n2):
+            a = Ev[slot, e, i]
+            if a != 0.0:
+                for c in range(2 * N):
+                    Es[slot, e, c] += a * Pi[slot, i, c]
+        for j in range(3 * r):
+            a = Ev[slot, e, U + j]
+            if a != 0.0:
+                for c in range(2 * N):
+                    Es[slot, e, c] += a * ci.Om[j, c]
+        m2 = 0.0
+        m4 = 0.0
+        ah = 0.0
+        for k in range(N):
+            a = math.sqrt(Es[slot, e, 2 * k] ** 2 + Es[slot, e, 2 * k + 1] ** 2)
+            Ea[slot, e, k] = a
+            w2 = ci.om[k] ** 2
+            m2 += a * w2
+            m4 += a * w2 * w2
+            ah += a
+        cc.M2h[slot, e] = m2
+        cc.M4h[slot, e] = m4
+        cc.Ah[slot, e] = ah
+    # Ex At (the derivative), its higher derivatives and their bounds' rows
+    A1 = Ax[slot, :nx, :nx].copy()
+    A2 = np.empty((nx, nx))
+    A3 = np.empty((nx, nx))
+    A4 = np.empty((nx, nx))
+    matmul(A1, A1, A2)
+    matmul(A2, A1, A3)
+    matmul(A2, A2, A4)
+    for e in range(ne):
+        for k in range(nx):
+            s1 = 0.0
+            s2 = 0.0
+            s3 = 0.0
+            s4 = 0.0
+            for i in range(nx):
+                s1 += Ex[slot, e, i] * A1[i, k]
+                s2 += Ex[slot, e, i] * A2[i, k]
+                s3 += Ex[slot, e, i] * A3[i, k]
+                s4 += Ex[slot, e, i] * A4[i, k]
+            Dr[slot, e, k] = s1
+            Dr[slot, e, nx + k] = abs(s2)
+            Dr[slot, e, 2 * nx + k] = abs(s4)
+            Dr[slot, e, 3 * nx + k] = s2
+            Dr[slot, e, 4 * nx + k] = s3
+    # spectral radius <= ||At^k||^(1/k) for every k (Gelfand); k = 16 overestimates a
+    # non-normal At by at most its eigenvector condition number to the 1/16
+    matmul(A4, A4, A3)
+    matmul(A3, A3, A2)
+    rb = min(norm1(A1), norm1(A4) ** 0.25, norm1(A3) ** 0.125, norm1(A2) ** 0.0625)
+    cc.rho[slot] = rb
+    cc.wmax[slot] = wmax
+    cc.hcell[slot] = H_RHO / max(rb, wmax, 1.0 / t_span)
+    cc.spent[slot] = 0.0
+    if cc.l2of[slot] >= 0:  # its old propagators belonged to another mode
+        cc.owner2[cc.l2of[slot]] = -1
+    cc.l2of[slot] = -1
+
+
+@njit(cache=True)
+def mode_level2(slot, l2, nx, n2, N, dt, J, hc, om, cc):
+    """Cached propagators of the mode in ``slot`` (level-2 slot ``l2``): ``Ec = expm(At hc)``,
+    ``Bc = expm(|At| hc)`` (the componentwise bound of the state over a cell), the rotation of
+    the harmonics over a cell, and for ``J`` output rows per cell (``hc = J dt``) the row
+    propagators ``Yr[l2, j-1] = [expm(At j dt)[:2n], Pi Rot(j dt)]`` over ``[x_a, s_a]``,
+    stored transposed (``Yr[l2, j-1, k, i]``: consecutive outputs side by side, so a row is a
+    few vector operations). With rows, ``Ec`` is the J-th power of ``expm(At dt)`` (one
+    exponential, not two)."""
+    Pi, Ec, Bc, Yr = cc.Pi, cc.Ec, cc.Bc, cc.Yr
+    A = cc.Ax[slot, :nx, :nx].copy()
+    B = expm(cc.Aa[slot, :nx, :nx] * hc)
+    for i in range(nx):
+        for k in range(nx):
+            Bc[l2, i, k] = B[i, k]
+    for k in range(N):
+        cc.rotc[l2, k] = math.cos(om[k] * hc)
+        cc.rots[l2, k] = math.sin(om[k] * hc)
+    if J <= 1:
+        E = expm(A * hc)
+        for i in range(nx):
+            for k in range(nx):
+                Ec[l2, i, k] = E[i, k]
+        return
+    E1 = expm(A * dt)
+    Y = E1.copy()
+    Yn = np.empty((nx, nx))
+    for j in range(1, J):
+        for i in range(n2):
+            for k in range(nx):
+                Yr[l2, j - 1, k, i] = Y[i, k]
+        for k in range(N):
+            c = math.cos(om[k] * j * dt)
+            s = math.sin(om[k] * j * dt)
+            for i in range(n2):
+                a = Pi[slot, i, 2 * k]
+                b = Pi[slot, i, 2 * k + 1]
+                # Pi_k [sin(th + wt), cos(th + wt)] = Pi_k Rot [sin th, cos th]
+                Yr[l2, j - 1, nx + 2 * k, i] = a * c - b * s
+                Yr[l2, j - 1, nx + 2 * k + 1, i] = a * s + b * c
+        matmul(Y, E1, Yn)
+        Y[:, :] = Yn
+    for i in range(nx):
+        for k in range(nx):
+            Ec[l2, i, k] = Y[i, k]
+
+
+@njit(cache=True, inline="always")
+def set_harmonics(om, t, s):
+    for k in range(om.size):
+        s[2 * k] = math.sin(om[k] * t)
+        s[2 * k + 1] = math.cos(om[k] * t)
+
+
+@njit(cache=True)
+def poly_state(R, bk, coef, t, x, n2, left):
+    """The generator ``p_c`` (value and three derivatives) of each channel's polynomial part
+    at t, exact from the piece's coefficients, into ``x``; at a knot the piece that starts
+    there (or, with ``left``, the one that ends there)."""
+    for c in range(R):
+        nk = bk.shape[1]
+        if left:
+            kk = np.searchsorted(bk[c], t, side="left") - 1
+        else:
+            kk = np.searchsorted(bk[c], t, side="right") - 1
+        if kk < 0:
+            row = 0
+            d = 0.0
+        elif kk >= nk - 1:
+            row = nk
+            d = 0.0
+        else:
+            row = kk + 1
+            d = t - bk[c, kk]
+        a0 = coef[row, 0]
+        a1 = coef[row, 1]
+        a2 = coef[row, 2]
+        a3 = coef[row, 3]
+        base = n2 + 1 + 4 * c
+        x[base] = a0 + d * (a1 + d * (a2 + d * a3))
+        x[base + 1] = a1 + d * (2.0 * a2 + 3.0 * d * a3)
+        x[base + 2] = 2.0 * a2 + 6.0 * d * a3
+        x[base + 3] = 6.0 * a3
+
+
+@njit(cache=True)
+def next_knot(R, bk, t):
+    """The first knot time (over all channels, delays included) strictly after ``t``."""
+    best = np.inf
+    for c in range(R):
+        kk = np.searchsorted(bk[c], t, side="right")
+        if kk < bk.shape[1]:
+            best = min(best, bk[c, kk])
+    return best

@@ -176,8 +176,9 @@ def sweep(
                 jr.append(results, plan.configs)
                 bar.update(len(results))
                 if preload is None:  # the workers run by now: no fork after this import
-                    preload = threading.Thread(target=_import_io, args=(out_path,),
-                                               daemon=True)
+                    preload = threading.Thread(
+                        target=_import_io, daemon=True,
+                        args=(out_path if isinstance(engine, Processes) else None,))
                     preload.start()
         if preload is not None:
             preload.join()
@@ -195,7 +196,8 @@ def sweep(
 
 def _import_io(out_path) -> None:
     """Import xarray and warm the netCDF writer (a one-variable dataset written to memory)
-    while the workers compute, instead of after them (measured: 0.4 s less at the end)."""
+    while the workers compute, instead of after them (measured: 0.4 s less at the end); not
+    on Dask, where xarray would lock the in-memory file through the cluster."""
     with contextlib.suppress(Exception):
         import io
 

@@ -7,6 +7,7 @@ come from the swept system. ``docs/study.md`` lists every variable.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 import tempfile
@@ -154,7 +155,25 @@ def check_out(out) -> Path | None:
 
 def write_dataset(ds, path) -> None:
     """Write ``ds`` atomically: netCDF via h5netcdf, or a Zarr store (``.zarr``)."""
-    p = Path(path)
+    with _local_scheduler():
+        _write_dataset(ds, Path(path))
+
+
+@contextlib.contextmanager
+def _local_scheduler():
+    """The data are in memory: write them without a Dask cluster. With a distributed client
+    alive, xarray would take a cluster-wide lock for the file (and log errors once the client
+    closes)."""
+    try:
+        import dask
+    except ImportError:
+        yield
+        return
+    with dask.config.set(scheduler="synchronous"):
+        yield
+
+
+def _write_dataset(ds, p: Path) -> None:
     if p.suffix == ".zarr":
         tmp = Path(tempfile.mkdtemp(prefix=f".{p.name}.", suffix=".part", dir=p.parent))
         try:

@@ -201,7 +201,7 @@ def section_harmonics(args, out):
     for N in (1, 10, 40, 100):
         exc = track_harmonics(N, 0.01, 0.5, 5.0)
         t_e, ex = solve_time(lambda: simulate(sysm, exc, Exact(), t_span=T_END), rep)
-        t_k, ka = solve_time(lambda: simulate(sysm, exc, Karnopp(1e-6), t_span=T_END),
+        t_k, ka = solve_time(lambda: simulate(sysm, exc, Karnopp(1e-6), t_span=T_END, atol=1e-6),
                              max(3, rep // 3))
         g = ~ex.is_event
         e_k = float(np.abs(np.interp(ex.t[g], ka.t, ka.q[:, 0]) - ex.q[g, 0]).max())
@@ -226,7 +226,7 @@ def section_vehicle(args, out):
     exc = track_harmonics(40, 0.003, 0.5, 20.0)
     T = 5.0
     t_e, ex = solve_time(lambda: simulate(veh, exc, Exact(), t_span=T), rep)
-    t_k, ka = solve_time(lambda: simulate(veh, exc, Karnopp(1e-6), t_span=T), max(1, rep // 3))
+    t_k, ka = solve_time(lambda: simulate(veh, exc, Karnopp(1e-6), t_span=T, atol=1e-6), max(1, rep // 3))
     g = ~ex.is_event
     e_k = max(float(np.abs(np.interp(ex.t[g], ka.t, ka.q[:, i]) - ex.q[g, i]).max())
               for i in range(veh.n_dof))

@@ -46,11 +46,11 @@ def main(argv=None):
     system, track = seed_2dof(), Harmonic(0.02, 5.0)
     rows = []
     for name, treatment in (("tanh", Regularized(9000.0)), ("karnopp", Karnopp(1e-6))):
-        simulate(system, track, treatment, t_span=10.0)  # warm: compile / load the cache
+        simulate(system, track, treatment, t_span=10.0, atol=1e-6)  # warm: compile / load the cache
         walls = []
 
         def ours():
-            res = simulate(system, track, treatment, t_span=10.0)
+            res = simulate(system, track, treatment, t_span=10.0, atol=1e-6)
             walls.append(res.stats.wall_time_s)
             return res
 

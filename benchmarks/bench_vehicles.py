@@ -49,8 +49,8 @@ def main() -> None:
     rows, out = [], {}
     for name, sy in presets:
         t_e, ex = solve_time(lambda: simulate(sy, exc, Exact(), t_span=T), rep)
-        t_k, ka = solve_time(lambda: simulate(sy, exc, Karnopp(1e-6), t_span=T), 1)
-        t_t, ta = solve_time(lambda: simulate(sy, exc, Regularized(1e4), t_span=T), 1)
+        t_k, ka = solve_time(lambda: simulate(sy, exc, Karnopp(1e-6), t_span=T, atol=1e-6), 1)
+        t_t, ta = solve_time(lambda: simulate(sy, exc, Regularized(1e4), t_span=T, atol=1e-6), 1)
         c = ex.settings["counters"]
         hit = c["mode_hits"] / max(1, c["mode_hits"] + c["mode_misses"])
         e_k, e_t = error(ka, ex), error(ta, ex)

@@ -69,3 +69,21 @@ def test_tanh_approaches_karnopp_as_C_grows(seed, seed_input):
     assert all(e1 > e2 for e1, e2 in zip(errs, errs[1:])), errs
     # roughly first order in 1/C: tripling C cuts the error by 2x or more
     assert errs[-1] < errs[0] / 8, errs
+
+
+@pytest.mark.parametrize("treatment", TREATMENTS, ids=lambda t: t.name)
+@pytest.mark.parametrize("amplitude", [1e-3, 1e-4, 1e-5])
+def test_default_tolerance_scales_with_the_motion(seed, treatment, amplitude):
+    """A fixed atol 1e-6 is 5e-5 of the seed's 20 mm but the size of a 1 um motion: on a 0.1 mm
+    track tanh's energy balance then missed by 86 % (its 'dissipation' 7x the track's work).
+    The default, scaled to the track's amplitude, closes it to 1e-4 at every amplitude."""
+    from stickslip import Harmonic
+
+    exc = Harmonic(amplitude, 5.0)
+    res = simulate(seed, exc, treatment, t_span=10.0)
+    assert res.energy_balance()["relative"] < 2e-4
+    a = np.array(res.settings["atol"])
+    np.testing.assert_allclose(a, [1e-5 * amplitude] * 2 + [1e-5 * amplitude * 5.0] * 2)
+    loose = simulate(seed, exc, treatment, t_span=10.0, atol=1e-6)
+    if amplitude <= 1e-4 and isinstance(treatment, Regularized):
+        assert loose.energy_balance()["relative"] > 0.1  # what the old default gave

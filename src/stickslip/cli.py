@@ -111,7 +111,9 @@ def cli() -> None:
 @click.option("--omega", required=True, type=float, help="Track angular frequency in rad/s (seed: 1-100).")
 @click.option("--t-end", required=True, type=float, help="End time in s (start at 0, from rest).")
 @click.option("--rtol", default=1e-8, show_default=True, type=float, help="Relative tolerance (seed: RelTol 1e-8).")
-@click.option("--atol", default=1e-6, show_default=True, type=float, help="Absolute tolerance (MATLAB's default).")
+@click.option("--atol", default=None, type=float,
+              help="Absolute tolerance  [default: scaled to the motion, 1e-5 of the track's "
+                   "amplitude (m) and velocity amplitude (m/s); the seed's study: 1e-6]")
 @_treatment_option("karnopp", "eta")
 @_treatment_option("tanh", "C")
 @click.option("--integrator", default="rk23", show_default=True, type=click.Choice(["rk23", "rk45"]),
@@ -149,7 +151,8 @@ def simulate(ctx, treatment, amplitude, omega, t_end, rtol, atol, eta, C, integr
     for flag, val, meaning in (
         ("--omega", omega, "the track angular frequency in rad/s"),
         ("--t-end", t_end, "the end time in s"),
-        ("--rtol", rtol, "the relative tolerance"), ("--atol", atol, "the absolute tolerance"),
+        ("--rtol", rtol, "the relative tolerance"),
+        *([("--atol", atol, "the absolute tolerance")] if atol is not None else []),
         ("--eta", eta, _meaning("--eta")), ("--C", C, _meaning("--C")),
         ("--dt-out", dt_out, _meaning("--dt-out")),
         ("--m1", m1, "the bogie mass in kg"), ("--m2", m2, "the half carbody mass in kg"),
@@ -257,7 +260,8 @@ def _check_flags(positive=(), counts=(), finite=()) -> None:
     from .errors import check_finite, check_positive
 
     for flag, val in positive:
-        check_positive(flag, val, _meaning(flag))
+        if val is not None or flag != "--atol":  # --atol None: scaled to the motion
+            check_positive(flag, val, _meaning(flag))
     from .errors import check_count
 
     for flag, val in counts:
@@ -315,7 +319,9 @@ _ENGINE_OPTIONS = [
 @click.option("--t-end", type=float, default=10.0, show_default=True,
               help="End time in s (each run starts at rest at t = 0).")
 @click.option("--rtol", type=float, default=1e-8, show_default=True, help="Relative tolerance.")
-@click.option("--atol", type=float, default=1e-6, show_default=True, help="Absolute tolerance.")
+@click.option("--atol", default=None, type=float,
+              help="Absolute tolerance  [default: scaled to the motion, 1e-5 of the track's "
+                   "amplitude (m) and velocity amplitude (m/s); the seed's study: 1e-6]")
 @click.option("--integrator", type=click.Choice(["rk23", "rk45"]), default="rk23",
               show_default=True, help="Runge-Kutta pair of the tanh and Karnopp runs.")
 @_treatment_option("karnopp", "eta")
@@ -416,7 +422,8 @@ def _sweep_line(ds, out) -> str:
 @_treatment_option("karnopp", "eta")
 @_treatment_option("tanh", "C")
 @click.option("--rtol", type=float, default=1e-8, show_default=True, help="Relative tolerance.")
-@click.option("--atol", type=float, default=1e-6, show_default=True, help="Absolute tolerance.")
+@click.option("--atol", type=float, default=1e-6, show_default=True,
+              help="Absolute tolerance (the seed's: MATLAB's default).")
 @click.option("--integrator", type=click.Choice(["rk23", "rk45"]), default="rk23",
               show_default=True, help="Runge-Kutta pair of the tanh and Karnopp runs.")
 @click.option("--rtol-factor", type=float, default=100.0, show_default=True,

@@ -35,7 +35,7 @@ class Settings:
     t1: float
     y0: np.ndarray
     rtol: float
-    atol: float
+    atol: np.ndarray  # (2n,): one per state component
     integrator: str
     first_step: float | None
     max_step: float
@@ -50,7 +50,7 @@ def simulate(
     *,
     t_span,
     rtol: float = 1e-8,
-    atol: float = 1e-6,
+    atol=None,
     integrator: str = "rk23",
     q0=None,
     v0=None,
@@ -72,9 +72,17 @@ def simulate(
         How friction is treated (its own options, e.g. ``Exact(dt_out=1e-4)``, live on it).
     t_span : float or (float, float)
         End time, or ``(t0, t1)``, in s.
-    rtol, atol : float
-        Tolerances of the adaptive Runge-Kutta integrators (the seed's RelTol 1e-8, MATLAB's
-        default AbsTol 1e-6). For `Exact` they are used only by numerical propagation.
+    rtol : float
+        Relative tolerance of the adaptive Runge-Kutta integrators (default: the seed's RelTol
+        1e-8). For `Exact` it is used only by numerical propagation, like ``atol``.
+    atol : float, array_like (2n,) or None
+        Absolute tolerance: one number, or one per state component (displacements, then
+        velocities). Default None: scaled to the motion, ``1e-5 X`` for displacements and
+        ``1e-5 V`` for velocities, where X and V are the track's displacement and velocity
+        amplitudes (or the initial state's, if larger; `motion_scales`). A fixed absolute
+        tolerance does not fit every problem: MATLAB's 1e-6 (the seed's setting, which its
+        study keeps) is 5e-5 of the seed's 20 mm track, but on a 0.1 mm track it let the
+        energy balance miss by 86 % (tanh). The values used are ``Result.settings["atol"]``.
     integrator : {"rk23", "rk45"}
         Bogacki-Shampine 3(2) (MATLAB ode23, scipy RK23) or Dormand-Prince 5(4).
     q0, v0 : array_like (n,), optional
@@ -113,8 +121,8 @@ def simulate(
     if not is_treatment(treatment):
         names = ", ".join(f"{c.__name__} ({n!r})" for n, c in TREATMENTS.items())
         raise ModelError(f"`treatment` ({treatment!r}) must be one of {names}.")
-    settings = _settings(system, t_span, rtol, atol, integrator, q0, v0, first_step, max_step,
-                         max_steps, record)
+    settings = _settings(system, excitation, t_span, rtol, atol, integrator, q0, v0, first_step,
+                         max_step, max_steps, record)
     run = DRIVERS[type(treatment).solver](system, excitation, treatment, settings)
     res = build_result(system, excitation, treatment, run)
     if not res.stats.success and raise_on_failure:
@@ -124,11 +132,10 @@ def simulate(
     return res
 
 
-def _settings(system, t_span, rtol, atol, integrator, q0, v0, first_step, max_step, max_steps,
-              record) -> Settings:
+def _settings(system, excitation, t_span, rtol, atol, integrator, q0, v0, first_step, max_step,
+              max_steps, record) -> Settings:
     t0, t1 = _check_span(t_span)
     rtol = check_positive("rtol", rtol, "the relative tolerance")
-    atol = check_positive("atol", atol, "the absolute tolerance")
     if not isinstance(integrator, str) or integrator not in TABLEAUS:
         raise ModelError(f"`integrator` ({integrator!r}) must be one of {sorted(TABLEAUS)}.")
     if first_step is not None:
@@ -157,9 +164,55 @@ def _settings(system, t_span, rtol, atol, integrator, q0, v0, first_step, max_st
                 raise ModelError(f"`{name}` ({val!r}) must hold {n} finite values, one per DOF "
                                  f"{system.dof_names}.")
             y0[sl] = arr
+    atol = _atol(atol, rtol, excitation, y0, n)
     return Settings(t0=t0, t1=t1, y0=y0, rtol=rtol, atol=atol, integrator=integrator,
                     first_step=first_step, max_step=max_step, max_steps=max_steps,
                     record=bool(record))
+
+
+#: the default absolute tolerance per unit of the motion's scale (see `motion_scales`)
+ATOL_PER_SCALE = 1e-5
+
+
+def motion_scales(excitation, y0, n: int) -> tuple[float, float]:
+    """``(X, V)``: the scales of the motion's displacements (m) and velocities (m/s) that the
+    run's inputs set -- the track's amplitude (the sum of its harmonics' amplitudes plus the
+    largest value of its polynomial part), its velocity amplitude likewise, and the initial
+    state. Where one of them is 0 the other stands for it; both 0 (nothing moves): 0.1, so
+    that the default tolerance is then MATLAB's 1e-6."""
+    h = np.asarray(excitation.harmonics(), dtype=float).reshape(-1, 3)
+    X = float(np.abs(h[:, 0]).sum())
+    V = float(np.abs(h[:, 0] * h[:, 1]).sum())
+    poly = excitation.polynomial()
+    if poly is not None:
+        coef = np.asarray(poly[1], dtype=float)
+        X += float(np.abs(coef[:, 0]).max())
+        V += float(np.abs(coef[:, 1]).max())
+    X = max(X, float(np.abs(y0[:n]).max(initial=0.0)))
+    V = max(V, float(np.abs(y0[n:]).max(initial=0.0)))
+    if X == 0.0 and V == 0.0:
+        return 0.1, 0.1
+    return (X or V), (V or X)
+
+
+def _atol(atol, rtol, excitation, y0, n) -> np.ndarray:
+    """The absolute tolerances (2n,): given (a number, or one per state component), or by
+    default ``ATOL_PER_SCALE`` times the motion's scales (`motion_scales`) -- displacements
+    and velocities each against their own."""
+    if atol is None:
+        X, V = motion_scales(excitation, y0, n)
+        return np.concatenate([np.full(n, ATOL_PER_SCALE * X), np.full(n, ATOL_PER_SCALE * V)])
+    if np.ndim(atol) == 0:
+        return np.full(2 * n, check_positive("atol", atol, "the absolute tolerance"))
+    try:
+        arr = np.array(atol, dtype=float).ravel()
+    except (TypeError, ValueError):
+        arr = None
+    if arr is None or arr.size != 2 * n or not np.all(np.isfinite(arr)) or not np.all(arr > 0):
+        raise ModelError(f"`atol` ({atol!r:.80}) must be a number > 0, or {2 * n} numbers > 0 "
+                         "(one per displacement, then one per velocity), or None (scaled to "
+                         "the motion).")
+    return arr
 
 
 def _check_span(t_span) -> tuple[float, float]:

@@ -263,7 +263,9 @@ def test_parallel_elements_act_as_one_with_the_summed_limit(treatment):
     one = simulate(_one_body(None, [(400.0, 400.0)]), exc, treatment, t_span=1.0)
     tol = 1e-12 if isinstance(treatment, Exact) else 1e-9
     assert np.abs(two.q - one.q).max() <= tol + 1e-9 * np.abs(one.q).max()
-    assert np.abs(two.Ff.sum(axis=1) - one.Ff[:, 0]).max() <= 1e-6
+    # (Karnopp: two RK runs whose rounding differs, so their steps may: to the tolerance)
+    tol_f = 1e-6 if isinstance(treatment, Exact) else 1e-7 * 400.0
+    assert np.abs(two.Ff.sum(axis=1) - one.Ff[:, 0]).max() <= tol_f
     assert np.all(np.abs(two.Ff) <= np.array([300.0, 100.0]) * (1 + 1e-9))
     if isinstance(treatment, Exact):
         stuck = (two.mode == 0).all(axis=1)

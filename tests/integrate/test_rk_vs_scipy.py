@@ -23,7 +23,8 @@ def converged():
 @pytest.mark.parametrize("integrator,method", [("rk23", "RK23"), ("rk45", "RK45")])
 def test_same_steps_as_scipy(seed, seed_input, converged, integrator, method):
     ref = solve_seed("tanh", method=method, dense_output=True)
-    res = simulate(seed, seed_input, Regularized(9000.0), t_span=10.0, integrator=integrator)
+    res = simulate(seed, seed_input, Regularized(9000.0), t_span=10.0, integrator=integrator,
+                   atol=1e-6)
     n_ref = ref.t.size - 1
     assert abs(res.stats.n_steps - n_ref) <= 0.01 * n_ref
     assert abs(res.stats.nfev - ref.nfev) <= 0.01 * ref.nfev
@@ -48,7 +49,7 @@ def test_first_steps_identical(seed, seed_input):
     the same forces in a different order) grows past 1e-12: an independent step controller
     would differ at the first step by far more."""
     ref = solve_seed("tanh")
-    res = simulate(seed, seed_input, Regularized(9000.0), t_span=10.0)
+    res = simulate(seed, seed_input, Regularized(9000.0), t_span=10.0, atol=1e-6)  # as ref
     assert np.allclose(res.t[:30], ref.t[:30], rtol=1e-12, atol=0)
 
 
@@ -56,8 +57,20 @@ def test_karnopp_against_scipy_peer(seed, seed_input):
     """The switch model against the plain-Python peer (consistent stick forces enumerated by
     hand): the discontinuous RHS makes step counts rounding-sensitive, so compare solutions."""
     ref = solve_seed("karnopp", dense_output=True)
-    res = simulate(seed, seed_input, __import__("stickslip").Karnopp(1e-6), t_span=10.0)
+    res = simulate(seed, seed_input, __import__("stickslip").Karnopp(1e-6), t_span=10.0,
+                   atol=1e-6)
     theirs = ref.sol(res.t).T
     assert np.max(np.abs(res.q - theirs[:, :2])) < 2e-5
     assert np.max(np.abs(res.v - theirs[:, 2:])) < 2e-4
     assert np.isclose(res.max_abs()["y1"], np.abs(ref.y[0]).max(), rtol=1e-3)
+
+
+def test_one_absolute_tolerance_per_component_as_scipy(seed, seed_input):
+    """``atol`` per state component (the default scales displacements and velocities each to
+    the motion): the same steps as scipy given the same vector."""
+    res = simulate(seed, seed_input, Regularized(9000.0), t_span=2.0)
+    atol = np.array(res.settings["atol"])
+    assert atol[0] == atol[1] < atol[2] == atol[3]  # m, then m/s
+    ref = solve_seed("tanh", t_end=2.0, atol=atol)
+    assert np.allclose(res.t[:30], ref.t[:30], rtol=1e-12, atol=0)
+    assert abs(res.stats.n_steps - (ref.t.size - 1)) <= 0.01 * ref.t.size

@@ -239,7 +239,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
     d0 = 0.0
     d1 = 0.0
     for i in range(n2):
-        sc = atol + abs(y[i]) * rtol
+        sc = atol[i] + abs(y[i]) * rtol
         d0 += (y[i] / sc) ** 2
         d1 += (K[0, i] / sc) ** 2
     d0 = math.sqrt(d0 / n2)
@@ -251,7 +251,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
     counters[2] += 1
     d2 = 0.0
     for i in range(n2):
-        sc = atol + abs(y[i]) * rtol
+        sc = atol[i] + abs(y[i]) * rtol
         d2 += ((K[1, i] - K[0, i]) / sc) ** 2
     d2 = math.sqrt(d2 / n2) / h0
     # a step below 1/2 rad of the fastest mode (hmax), so that 8 samples resolve the functions
@@ -303,7 +303,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
             e5 = 0.0
             e3 = 0.0
             for i in range(n2):
-                sc = atol + max(abs(y[i]), abs(ynew[i])) * rtol
+                sc = atol[i] + max(abs(y[i]), abs(ynew[i])) * rtol
                 a5 = 0.0
                 a3 = 0.0
                 for j in range(nst + 1):

@@ -200,10 +200,11 @@ def _rk_solve(km, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
               rtol, atol, first_step, max_step, max_steps, record):
     """Adaptive explicit RK with scipy's ``RungeKutta`` step control, step for step.
 
-    Same error norm (RMS of ``h E.K / (atol + rtol max(|y|, |y_new|))``), same initial step
+    Same error norm (RMS of ``h E.K / (atol_i + rtol max(|y|, |y_new|))``), same initial step
     (``select_initial_step``, Hairer-Norsett-Wanner II.4), same factor rules (SAFETY 0.9,
     MIN_FACTOR 0.2, MAX_FACTOR 10, no growth right after a rejection), same minimum step
     (``10 * spacing(t)``). ``first_step <= 0`` selects the initial step automatically.
+    ``atol`` holds one absolute tolerance per state component (2n,).
 
     Returns an `RKRun`: accepted times (N,), states (N, 2n), counters and a status code
     (``stickslip.codes``). The step sizes are not stored:
@@ -233,10 +234,10 @@ def _rk_solve(km, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
         # select_initial_step (scipy.integrate._ivp.common)
         interval = abs(t1 - t0)
         for i in range(ny):
-            err[i] = y[i] / (atol + abs(y[i]) * rtol)
+            err[i] = y[i] / (atol[i] + abs(y[i]) * rtol)
         d0 = _rms(err)
         for i in range(ny):
-            err[i] = Kst[0, i] / (atol + abs(y[i]) * rtol)
+            err[i] = Kst[0, i] / (atol[i] + abs(y[i]) * rtol)
         d1 = _rms(err)
         h0 = initial_step_h0(d0, d1, interval)
         for i in range(ny):
@@ -245,7 +246,7 @@ def _rk_solve(km, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
             tpar, z, rv, F, fb, ib, Gw, Kst, ns)
         nfev += 1
         for i in range(ny):
-            err[i] = (Kst[ns, i] - Kst[0, i]) / (atol + abs(y[i]) * rtol)
+            err[i] = (Kst[ns, i] - Kst[0, i]) / (atol[i] + abs(y[i]) * rtol)
         d2 = _rms(err) / h0
         h_abs = initial_step(h0, d1, d2, error_order, interval, max_step)
     exponent = -1.0 / (error_order + 1)
@@ -301,7 +302,7 @@ def _rk_solve(km, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
                 acc = 0.0
                 for j in range(ns + 1):
                     acc += E[j] * Kst[j, i]
-                err[i] = acc * h / (atol + max(abs(y[i]), abs(ynew[i])) * rtol)
+                err[i] = acc * h / (atol[i] + max(abs(y[i]), abs(ynew[i])) * rtol)
             error_norm = _rms(err)
             h_abs *= step_factor(error_norm, exponent, rejected)
             if error_norm < 1.0:

@@ -81,7 +81,7 @@ def solve(system, excitation, treatment, s) -> RunOutput:
     settings = {"propagation": prop if prop == "numerical" else "expm", "dt_out": tr.dt_out,
                 "record": s.record, "counters": counters}
     if prop == "numerical":
-        settings.update(rtol=s.rtol, atol=s.atol)
+        settings.update(rtol=s.rtol, atol=s.atol.tolist())
     detail = f"{run.ev_t.size} events, {counters['cells']} steps"
     if run.status == EL.CHATTERING:
         detail = (f"{tr.max_chatter} mode selections followed each other within "

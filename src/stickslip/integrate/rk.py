@@ -72,7 +72,7 @@ def solve(system, excitation, treatment, s) -> RunOutput:
     # for every new shape)
     args = (km, exc, tpar, A, B, C, E, tab.error_order)
     once(solver,
-         lambda: solver(*args, 0.0, 1e-9, s.y0, 1e-3, 1e-6, 0.0, math.inf, 1, False))
+         lambda: solver(*args, 0.0, 1e-9, s.y0, 1e-3, s.atol, 0.0, math.inf, 1, False))
     h_max = min(s.max_step, input_step_bound(exc))
     tic = time.perf_counter()
     run = solver(*args, s.t0, s.t1, s.y0, s.rtol, s.atol, s.first_step or 0.0, h_max,
@@ -90,7 +90,7 @@ def solve(system, excitation, treatment, s) -> RunOutput:
         work=lambda: works(km, exc, tpar, A, B, C, ts, ys, hs),
         n_steps=run.n_steps, n_rejected=run.n_rejected, nfev=run.nfev, wall_time_s=wall,
         status=run.status, integrator=s.integrator, t_stop=float(ts[-1]),
-        settings={"rtol": s.rtol, "atol": s.atol, "record": s.record, "max_step": h_max},
+        settings={"rtol": s.rtol, "atol": s.atol.tolist(), "record": s.record, "max_step": h_max},
         detail=f"{run.n_steps} steps",
     )
 

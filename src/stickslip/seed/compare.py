@@ -30,6 +30,9 @@ from ..treatments import make_treatment, treatment_class
 
 #: The seed's Fig. 2-6 case (§4.2): omega = 5 rad/s, A = 20 mm, eta = 1e-6 m/s, C = 9000 s/m.
 SEED_CASE = {"amplitude": 0.02, "omega": 5.0, "t_end": 10.0, "eta": 1e-6, "C": 9000.0}
+#: the seed's published solver settings (MATLAB ode23, RelTol 1e-8, the default AbsTol 1e-6),
+#: kept throughout its study (the library's default atol scales with the motion instead)
+SEED_TOLERANCES = {"rtol": 1e-8, "atol": 1e-6}
 ETA_STUDY = (1e-4, 1e-5, 1e-6)
 C_STUDY = (900.0, 3000.0, 9000.0, 30000.0, 90000.0)
 
@@ -112,8 +115,8 @@ def compare(
     system=None,
     C: float = SEED_CASE["C"],
     eta: float = SEED_CASE["eta"],
-    rtol: float = 1e-8,
-    atol: float = 1e-6,
+    rtol: float = SEED_TOLERANCES["rtol"],
+    atol: float = SEED_TOLERANCES["atol"],
     integrator: str = "rk23",
     rtol_factor: float = 100.0,
     repeat: int = 5,

@@ -26,7 +26,7 @@ from ..simulate import simulate
 from ..sweep import Processes, omega_grid, sweep
 from ..treatments import Exact, Karnopp, Regularized
 from . import figures as F
-from .compare import C_STUDY, ETA_STUDY, SEED_CASE, Comparison, compare, jsonable
+from .compare import C_STUDY, ETA_STUDY, SEED_CASE, SEED_TOLERANCES, Comparison, compare, jsonable
 from .report import render_report
 
 #: the η and C studies at single cases (name -> (A in m, ω in rad/s))
@@ -140,7 +140,7 @@ def reproduce(
     # way (Stats.wall_time_s, record=False, median of repeated solves for the cheap points)
     grid = {"amplitude": (0.002, 0.02), "omega": omega_grid(1.0, 100.0, n_omega)}
     ds8 = sweep(grid, ("tanh", "karnopp"), fixed={"C": sc["C"], "eta": sc["eta"]},
-                t_end=sc["t_end"], record=False, min_time_s=min_time_s,
+                t_end=sc["t_end"], **SEED_TOLERANCES, record=False, min_time_s=min_time_s,
                 engine=Processes(timing_workers), out=outdir / "fig8_sweep.nc", resume=resume,
                 progress=progress)
     files["fig8_sweep.nc"] = outdir / "fig8_sweep.nc"
@@ -151,7 +151,7 @@ def reproduce(
     grid_s = {"amplitude": (0.002, 0.02),
               "omega": omega_grid(1.0, 100.0, min(n_omega, n_omega_study)),
               "eta": list(ETA_STUDY)}
-    dse = sweep(grid_s, ("karnopp",), t_end=sc["t_end"], record=True, engine=engine,
+    dse = sweep(grid_s, ("karnopp",), t_end=sc["t_end"], **SEED_TOLERANCES, record=True, engine=engine,
                 out=outdir / "eta_study.nc", resume=resume, progress=progress)
     files["eta_study.nc"] = outdir / "eta_study.nc"
     t0 = lap(f"η-study sweep ({dse.attrs['n_points']} points)", t0)
@@ -195,11 +195,12 @@ def reproduce(
 
 def _study_row(case, pname, pval, system, exc, tr, ref, t_end) -> dict:
     """One row of the η or C study: the run's cost, stick metrics and error against ``ref``."""
-    r = simulate(system, exc, tr, t_span=t_end, raise_on_failure=False)
+    r = simulate(system, exc, tr, t_span=t_end, raise_on_failure=False, **SEED_TOLERANCES)
     err = trajectory_error(r, ref) if ref.stats.success else None
     met = stick_metrics(r)
     wall, _ = median_solve_time(lambda: simulate(system, exc, tr, t_span=t_end, record=False,
-                                                 raise_on_failure=False).stats.wall_time_s,
+                                                 raise_on_failure=False, **SEED_TOLERANCES
+                                                 ).stats.wall_time_s,
                                 1, min_time_s=0.01)
     names = system.friction_names
     mx = r.max_abs()

@@ -80,8 +80,9 @@ def sweep(
         Values of parameters that are not swept, routed like the axes (e.g. ``{"C": 9000}``).
     t_end, rtol, atol, integrator, max_steps
         Solver settings of every run (each starts at rest at t = 0; defaults rtol 1e-8, atol
-        1e-6, RK23, 10 million steps: the seed's). ``t_end`` is required (here, in ``fixed``
-        or as an axis).
+        scaled to each run's motion as in `simulate`, RK23, 10 million steps; the seed's study
+        passes its published atol 1e-6). ``t_end`` is required (here, in ``fixed`` or as an
+        axis).
     record : bool
         Record every row (default), needed for ``stick_fraction``, ``max_abs_y`` and
         ``max_abs_Ff``. With False only the counters and the wall time are computed (about half

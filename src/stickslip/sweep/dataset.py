@@ -107,8 +107,8 @@ def assemble(plan: Plan, done: Mapping[str, dict], system, version: str):
     }
     first = plan.configs[plan.order[0]]
     for k, v in first["solver"].items():
-        if k not in plan.routes:
-            attrs[k] = v
+        if k not in plan.routes:  # atol None: scaled to each run's motion
+            attrs[k] = "scaled to the motion (1e-5 X, 1e-5 V)" if v is None else v
     for k, v in plan.fixed.items():
         if v is not None:
             attrs[k] = v

@@ -179,7 +179,7 @@ def make_plan(*, axes, treatments, system, excitation, fixed, record, repeat,
 def _config(tname, values, routes, system, excitation, record, repeat, min_time_s) -> dict:
     pick = lambda consumer: {k: v for k, v in values.items()  # noqa: E731
                              if consumer in routes[k]}
-    solver = {"t_end": None, "rtol": 1e-8, "atol": 1e-6, "integrator": "rk23",
+    solver = {"t_end": None, "rtol": 1e-8, "atol": None, "integrator": "rk23",
               "max_steps": 10_000_000}
     solver.update(pick("solver"))
     tr = make_treatment(tname, pick("treatment"))
@@ -207,7 +207,8 @@ def _validate(configs) -> None:
             raise ModelError("`t_end` is not set: give the end time of every run (s).")
         check_positive("t_end", sv["t_end"], "the end time in s")
         check_positive("rtol", sv["rtol"], "the relative tolerance")
-        check_positive("atol", sv["atol"], "the absolute tolerance")
+        if sv["atol"] is not None:  # None: scaled to each run's motion (see `simulate`)
+            check_positive("atol", sv["atol"], "the absolute tolerance")
         if sv["integrator"] not in TABLEAUS:
             raise ModelError(f"`integrator` ({sv['integrator']!r}) must be one of "
                              f"{sorted(TABLEAUS)}.")

@@ -1,19 +1,21 @@
 """The long fuzz profile: ``tests/property_checks.check`` on many random structures.
 
-    .venv/bin/python benchmarks/fuzz.py [--n 10000] [--seed 0]
+    .venv/bin/python benchmarks/fuzz.py [--n 10000] [--seed 0] [--jobs 2]
 
 Draws structures (1-3 bodies with and without pitch, springs, dampers, 1-4 friction elements
 between random points, a delayed second input, static = kinetic or 0.7, a load-dependent
 element or not, harmonic or spline track) and runs every check: finite states, force limits,
 Exact's energy balance <= 1e-10, Exact against the independent reference (or the DOP853
 propagator for a load-dependent element), Karnopp converging (static = kinetic). Prints a
-summary; every failure with its parameters, so that it can be replayed.
+summary (also when stopped with Ctrl-C); every failure with its parameters, so that it can
+be replayed: ``check(**parameters)`` from ``tests/property_checks.py``.
 """
 
 from __future__ import annotations
 
 import argparse
 import collections
+import multiprocessing
 import sys
 import time
 from pathlib import Path
@@ -27,43 +29,65 @@ from property_checks import check  # noqa: E402
 from stickslip import SolverError  # noqa: E402
 
 
+def _draw(rng) -> dict:
+    nb = int(rng.integers(1, 4))
+    pitch = bool(rng.integers(0, 2))
+    nf = int(rng.integers(1, min(4, nb * (2 if pitch else 1)) + 1))
+    return dict(seed=int(rng.integers(0, 2 ** 30)), n_bodies=nb, n_friction=nf, pitch=pitch,
+                damping=bool(rng.integers(0, 2)), kinetic_ratio=float(rng.choice([1.0, 0.7])),
+                loaded=bool(rng.integers(0, 2)), kind=str(rng.choice(["harmonic", "spline"])))
+
+
+def _run(kw) -> tuple[dict, str, object]:
+    """One draw: ``(kw, outcome, measured or message)``."""
+    try:
+        return kw, "passed", check(**kw)
+    except SolverError as exc:  # a run that stopped (e.g. chattering): a failure
+        status = exc.result.stats.status if exc.result else "?"
+        return kw, f"FAILED SolverError ({status})", f"SolverError: {str(exc)[:200]}"
+    except RuntimeError as exc:  # the builder found no valid structure for the draw
+        return kw, f"skipped: {exc}", None
+    except Exception as exc:  # noqa: BLE001  (a failure: record it and go on)
+        return kw, f"FAILED {type(exc).__name__}", f"{type(exc).__name__}: {str(exc)[:160]}"
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=10_000)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--jobs", type=int, default=1, help="worker processes")
     args = ap.parse_args()
     rng = np.random.default_rng(args.seed)
+    draws = [_draw(rng) for _ in range(args.n)]  # the same draws for any --jobs
     tally = collections.Counter()
     worst = collections.defaultdict(float)
     failures = []
     tic = time.perf_counter()
-    for i in range(args.n):
-        nb = int(rng.integers(1, 4))
-        pitch = bool(rng.integers(0, 2))
-        nf = int(rng.integers(1, min(4, nb * (2 if pitch else 1)) + 1))
-        kw = dict(seed=int(rng.integers(0, 2 ** 30)), n_bodies=nb, n_friction=nf, pitch=pitch,
-                  damping=bool(rng.integers(0, 2)), kinetic_ratio=float(rng.choice([1.0, 0.7])),
-                  loaded=bool(rng.integers(0, 2)), kind=str(rng.choice(["harmonic", "spline"])))
-        try:
-            out = check(**kw)
-            tally["passed"] += 1
-            for k, v in out.items():
-                if isinstance(v, float):
-                    worst[k] = max(worst[k], v)
-                elif isinstance(v, str):
-                    tally[f"cross-check {v}"] += 1
-        except SolverError as exc:  # a run that stopped (e.g. chattering): a failure
-            tally[f"FAILED SolverError ({exc.result.stats.status if exc.result else '?'})"] += 1
-            failures.append((kw, f"SolverError: {str(exc)[:200]}"))
-        except RuntimeError as exc:  # the builder found no valid structure for the draw
-            tally[f"skipped: {exc}"] += 1
-        except Exception as exc:  # noqa: BLE001  (a failure: record it and go on)
-            tally[f"FAILED {type(exc).__name__}"] += 1
-            failures.append((kw, f"{type(exc).__name__}: {str(exc)[:160]}"))
-        if (i + 1) % 100 == 0:
-            print(f"{i + 1}/{args.n} in {time.perf_counter() - tic:.0f} s: {dict(tally)}",
-                  file=sys.stderr)
-    print(f"## fuzz: {args.n} structures in {time.perf_counter() - tic:.0f} s")
+    done = 0
+    pool = multiprocessing.get_context("fork").Pool(args.jobs) if args.jobs > 1 else None
+    results = pool.imap_unordered(_run, draws, chunksize=4) if pool else map(_run, draws)
+    try:
+        for kw, outcome, value in results:
+            done += 1
+            tally[outcome] += 1
+            if outcome == "passed":
+                for k, v in value.items():
+                    if isinstance(v, float):
+                        worst[k] = max(worst[k], v)
+                    elif isinstance(v, str):
+                        tally[f"cross-check {v}"] += 1
+            elif outcome.startswith("FAILED"):
+                failures.append((kw, value))
+            if done % 100 == 0:
+                print(f"{done}/{args.n} in {time.perf_counter() - tic:.0f} s: {dict(tally)}",
+                      file=sys.stderr, flush=True)
+    except KeyboardInterrupt:  # stopped early: the summary of what ran
+        print(f"interrupted after {done} structures", file=sys.stderr)
+    finally:
+        if pool:
+            pool.terminate()
+    print(f"## fuzz: {done} of {args.n} structures (seed {args.seed}) in "
+          f"{time.perf_counter() - tic:.0f} s")
     for k, v in sorted(tally.items()):
         print(f"- {k}: {v}")
     for k, v in sorted(worst.items()):

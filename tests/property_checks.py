@@ -48,8 +48,16 @@ def track(seed, kind):
 def _track_fn(exc, delays):
     """The track each channel sees, from the excitation's own formulas (a spline: scipy's)."""
     d = np.asarray(delays, float)
-    if isinstance(exc, HarmonicSum):
-        return lambda t: (exc.displacement(t - d), exc.velocity(t - d), exc.acceleration(t - d))
+    if isinstance(exc, HarmonicSum):  # x = sum A sin(w t + phi), written out
+        A, w, phi = (np.array([getattr(h, k) for h in exc.terms])[:, None]
+                     for k in ("amplitude", "omega", "phase"))
+
+        def harmonic(t):
+            th = w * (t - d)[None, :] + phi
+            s, c = np.sin(th), np.cos(th)
+            return (A * s).sum(0), (A * w * c).sum(0), -(A * w * w * s).sum(0)
+
+        return harmonic
     from scipy.interpolate import CubicSpline
 
     cs = CubicSpline(exc.t, exc.x)
@@ -101,15 +109,18 @@ def check(seed, n_bodies=2, n_friction=3, pitch=True, damping=True, kinetic_rati
         else:
             out["vs_dop853"] = f"unavailable ({num.stats.status})"
     errs = []
-    for eta in (1e-4, 1e-6):
-        r = simulate(sy, exc, Karnopp(eta), t_span=T, rtol=1e-10, atol=1e-12)
+    # (with static > kinetic, Karnopp need not converge: a stuck element whose relative
+    # velocity drifts out of the band while its force lies between the kinetic and the
+    # static limit breaks away for good -- the band model's own artefact; one run then checks
+    # that it stays finite)
+    converge = kinetic_ratio == 1.0
+    for eta in (1e-4, 1e-6) if converge else (1e-4,):
+        tol = dict(rtol=1e-10, atol=1e-12) if converge else {}
+        r = simulate(sy, exc, Karnopp(eta), t_span=T, **tol)
         assert np.all(np.isfinite(r.q)), "karnopp: not finite"
         errs.append(float(np.abs(np.interp(ex.t[g], r.t, r.q[:, 0]) - ex.q[g, 0]).max()))
     out["karnopp_errors"] = errs
-    if kinetic_ratio == 1.0:
-        # (with static > kinetic, Karnopp need not converge: a stuck element whose relative
-        # velocity drifts out of the band while its force lies between the kinetic and the
-        # static limit breaks away for good -- the band model's own artefact)
+    if converge:
         assert errs[1] <= max(errs[0] * 1.01, 1e-7) and errs[1] < 1e-4, f"karnopp {errs}"
     tz = simulate(sy, exc, Regularized(1e5), t_span=T, rtol=1e-8, atol=1e-10)
     assert np.all(np.isfinite(tz.q)), "tanh: not finite"

@@ -44,6 +44,7 @@ class Reference:
         self.n, self.m = self.W.shape
         self.Minv = np.linalg.inv(self.M)
         self.G = self.W.T @ self.Minv @ self.W
+        self._maps = {}
 
     @classmethod
     def of(cls, system, track):
@@ -70,9 +71,35 @@ class Reference:
             F[S] = np.linalg.solve(self.G[np.ix_(S, S)], rhs)
         return F, a0, c, vrel
 
+    def _linear(self, mode):
+        """``rhs`` of ``mode`` as the affine map it is, ``y' = A y + B [u; du; ddu] + b``,
+        built column by column from `forces` itself (the map is exact: everything in a mode is
+        linear), so that the integrator's many calls cost two products."""
+        key = tuple(mode)
+        if key not in self._maps:
+            n2, r = 2 * self.n, self.Beta.shape[1]
+            base = self.track
+
+            def at(y, w):
+                self.track = lambda t: (w[:r], w[r:2 * r], w[2 * r:])
+                try:
+                    F, a0, _, _ = self.forces(0.0, y, key)
+                finally:
+                    self.track = base
+                return np.concatenate([y[self.n:], a0 - self.Minv @ (self.W @ F)])
+
+            y0, w0 = np.zeros(n2), np.zeros(3 * r)
+            b = at(y0, w0)
+            A = np.column_stack([at(e, w0) - b for e in np.eye(n2)])
+            B = np.column_stack([at(y0, e) - b for e in np.eye(3 * r)]) if r else \
+                np.zeros((n2, 0))
+            self._maps[key] = (A, B, b)
+        return self._maps[key]
+
     def rhs(self, t, y, mode):
-        F, a0, _, _ = self.forces(t, y, mode)
-        return np.concatenate([y[self.n:], a0 - self.Minv @ (self.W @ F)])
+        A, B, b = self._linear(mode)
+        u, du, ddu = self.track(t)
+        return A @ y + B @ np.concatenate([u, du, ddu]) + b
 
     def event_values(self, t, y, mode):
         """The event functions of ``mode`` at (t, y) and the scale of each (the velocities'

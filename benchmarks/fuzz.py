@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import collections
 import multiprocessing
+import signal
 import sys
 import time
 from pathlib import Path
@@ -51,6 +52,11 @@ def _run(kw) -> tuple[dict, str, object]:
         return kw, f"FAILED {type(exc).__name__}", f"{type(exc).__name__}: {str(exc)[:160]}"
 
 
+def _ignore_sigint() -> None:
+    """Workers leave Ctrl-C to the parent, which prints the summary and stops them."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=10_000)
@@ -64,7 +70,8 @@ def main() -> None:
     failures = []
     tic = time.perf_counter()
     done = 0
-    pool = multiprocessing.get_context("fork").Pool(args.jobs) if args.jobs > 1 else None
+    pool = multiprocessing.get_context("fork").Pool(args.jobs, initializer=_ignore_sigint) \
+        if args.jobs > 1 else None
     results = pool.imap_unordered(_run, draws, chunksize=4) if pool else map(_run, draws)
     try:
         for kw, outcome, value in results:
@@ -78,6 +85,7 @@ def main() -> None:
                         tally[f"cross-check {v}"] += 1
             elif outcome.startswith("FAILED"):
                 failures.append((kw, value))
+                print(f"failure {kw}: {value}", file=sys.stderr, flush=True)
             if done % 100 == 0:
                 print(f"{done}/{args.n} in {time.perf_counter() - tic:.0f} s: {dict(tally)}",
                       file=sys.stderr, flush=True)

@@ -556,6 +556,36 @@ def ride(vehicle, vparams, track, speeds, distance, treatment, seed, harmonics, 
                + (f", {bad} runs failed" if bad else ", all succeeded"))
 
 
+@cli.command()
+@click.argument("loops", type=click.Path(dir_okay=False))
+@click.option("--law", type=click.Choice(["coulomb", "stribeck", "dahl", "lugre"]),
+              default="stribeck", show_default=True, help="The friction law to fit.")
+@click.option("--fix", "fixed", type=_Setting(), multiple=True,
+              help="Hold a parameter at a value, NAME=VALUE (repeatable), e.g. delta=2.")
+@click.option("--free", default=None,
+              help="The parameters to fit, comma-separated [default: the law's usual set].")
+@click.option("--out", required=True, type=click.Path(file_okay=False),
+              help="Output directory: fit.json, fit.png, fit.csv.")
+def fit(loops, law, fixed, free, out) -> None:
+    """Fit a friction law to measured force-displacement loops (CSV: t, x, F).
+
+    Example: stickslip fit loops.csv --law lugre --out fit
+    """
+    from .identify import fit_file
+
+    fx = {}
+    for name, value in fixed:
+        if isinstance(value, str):
+            raise ModelError(f"`--fix {name}={value}`: the value must be a number.")
+        fx[name] = value
+    names = None if free is None else tuple(n.strip() for n in free.split(",") if n.strip())
+    res = fit_file(loops, law, out, free=names, fixed=fx)
+    pars = ", ".join(f"{n} = {v:.6g} ± {s:.2g}" for n, v, s in
+                     zip(res.names, res.values, res.stderr))
+    click.echo(f"{law}: {pars}; rms {res.rms:.3g} N, R² {res.r2:.6f} over {res.n_used} "
+               f"samples; wrote {out}/fit.json, fit.png, fit.csv")
+
+
 class _Terminated(BaseException):
     """SIGTERM, raised in the main thread so that every ``finally`` runs: partial outputs are
     removed (`stickslip.io.atomic_write`), sweep workers are stopped, the journal is kept."""

@@ -65,7 +65,17 @@ def _normal(Nr, n0, j, z):
 
 
 @njit(cache=True, inline="always")
-def rhs(t, y, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, eom, eOm, eknots, ecoef, edelays, tcode, tpar,
+def _slip(fk, fs, sl, j, v):
+    """Element j's slip force magnitude (per unit normal force for a load-dependent one) at
+    relative velocity v: Coulomb's ``fk``, or Stribeck's ``fk + (fs - fk) exp(-|v/vs|^delta)``
+    (``sl``: rows ``vs`` -- 0 for Coulomb --, ``delta``, viscous coefficient)."""
+    if sl[0, j] > 0.0:
+        return fk[j] + (fs[j] - fk[j]) * math.exp(-(abs(v) / sl[0, j]) ** sl[1, j])
+    return fk[j]
+
+
+@njit(cache=True, inline="always")
+def rhs(t, y, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, sl, eom, eOm, eknots, ecoef, edelays, tcode, tpar,
         z, rv, F, fb, ib, Gw, out, k):
     """``out[k, :] = f(t, y)`` for treatment ``tcode``. Leaves ``z = [q, v, u, u', u'']`` in ``z``, the friction-free accelerations
     and the relative velocities in ``rv``, the friction forces in ``F``.
@@ -84,15 +94,21 @@ def rhs(t, y, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, eom, eOm, eknots, ecoef, ed
         for j in range(nz):
             s += L[r_, j] * z[j]
         rv[r_] = s
-    # constant limits are fk, fs; a load-dependent element's scale with its normal force
-    # (only in the _LOADED specializations)
+    # constant limits are fk, fs; a load-dependent element's scale with its normal force,
+    # and a Stribeck element's slip force falls from fs to fk with its speed (only in the
+    # _LOADED specializations, the general ones)
     loaded = tcode == REGULARIZED_LOADED or tcode == KARNOPP_LOADED
     if tcode == REGULARIZED or tcode == REGULARIZED_LOADED:
         C = tpar[0]
         for j in range(m):
-            F[j] = fk[j] * math.tanh(C * rv[n + j])
-            if loaded and ld[j] != 0:
-                F[j] *= _normal(Nr, n0, j, z)
+            g = rv[n + j]
+            if loaded:
+                F[j] = _slip(fk, fs, sl, j, g) * math.tanh(C * g)
+                if ld[j] != 0:
+                    F[j] *= _normal(Nr, n0, j, z)
+                F[j] += sl[2, j] * g
+            else:
+                F[j] = fk[j] * math.tanh(C * g)
     else:  # KARNOPP: slip outside the band, consistent stick forces inside (box problem)
         eta = tpar[0]
         ns = 0
@@ -102,10 +118,15 @@ def rhs(t, y, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, eom, eOm, eknots, ecoef, ed
                 ib[0, ns] = j
                 ns += 1
                 F[j] = 0.0
+            elif loaded:
+                F[j] = _slip(fk, fs, sl, j, g)
+                if g < 0.0:
+                    F[j] = -F[j]
+                if ld[j] != 0:
+                    F[j] *= _normal(Nr, n0, j, z)
+                F[j] += sl[2, j] * g
             else:
                 F[j] = fk[j] if g > 0.0 else -fk[j]
-                if loaded and ld[j] != 0:
-                    F[j] *= _normal(Nr, n0, j, z)
         if ns > 0:
             for a_ in range(ns):
                 j = ib[0, a_]
@@ -213,6 +234,7 @@ def _rk_solve(km, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
     """
     L, Wm, G, fs, fk = km.L, km.Wm, km.G, km.fs, km.fk
     Nr, n0, ld = km.Nr, km.n0, km.ld
+    sl = km.sl
     eom, eOm, eknots, ecoef, edelays = exc.om, exc.Om, exc.knots, exc.coef, exc.delays
     z, rv, F, fb, ib, Gw = make_work(km)
     n = km.n
@@ -225,7 +247,7 @@ def _rk_solve(km, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
     ynew = np.empty(ny)
     err = np.empty(ny)
     y = y0.copy()
-    rhs(t0, y, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, eom, eOm, eknots, ecoef, edelays, tcode, tpar,
+    rhs(t0, y, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, sl, eom, eOm, eknots, ecoef, edelays, tcode, tpar,
         z, rv, F, fb, ib, Gw, Kst, 0)
     nfev = 1
     if first_step > 0.0:
@@ -242,7 +264,7 @@ def _rk_solve(km, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
         h0 = initial_step_h0(d0, d1, interval)
         for i in range(ny):
             ytmp[i] = y[i] + h0 * Kst[0, i]
-        rhs(t0 + h0, ytmp, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, eom, eOm, eknots, ecoef, edelays, tcode,
+        rhs(t0 + h0, ytmp, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, sl, eom, eOm, eknots, ecoef, edelays, tcode,
             tpar, z, rv, F, fb, ib, Gw, Kst, ns)
         nfev += 1
         for i in range(ny):
@@ -288,14 +310,14 @@ def _rk_solve(km, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
                     for j in range(s):
                         acc += A[s, j] * Kst[j, i]
                     ytmp[i] = y[i] + h * acc
-                rhs(t + C[s] * h, ytmp, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, eom, eOm, eknots, ecoef, edelays,
+                rhs(t + C[s] * h, ytmp, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, sl, eom, eOm, eknots, ecoef, edelays,
                     tcode, tpar, z, rv, F, fb, ib, Gw, Kst, s)
             for i in range(ny):
                 acc = 0.0
                 for j in range(ns):
                     acc += B[j] * Kst[j, i]
                 ynew[i] = y[i] + h * acc
-            rhs(t + h, ynew, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, eom, eOm, eknots, ecoef, edelays, tcode,
+            rhs(t + h, ynew, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, sl, eom, eOm, eknots, ecoef, edelays, tcode,
                 tpar, z, rv, F, fb, ib, Gw, Kst, ns)
             nfev += ns
             for i in range(ny):
@@ -356,6 +378,7 @@ def rk_solve_karnopp(km, exc, tpar, A, B, C, E, error_order, t0, t1, y0,
 def _evaluate_rows(km, exc, tcode, tpar, ts, ys):
     L, Wm, G, fs, fk = km.L, km.Wm, km.G, km.fs, km.fk
     Nr, n0, ld = km.Nr, km.n0, km.ld
+    sl = km.sl
     eom, eOm, eknots, ecoef, edelays = exc.om, exc.Om, exc.knots, exc.coef, exc.delays
     z, rv, F, fb, ib, Gw = make_work(km)
     N = ts.size
@@ -371,7 +394,7 @@ def _evaluate_rows(km, exc, tcode, tpar, ts, ys):
     for k in range(N):
         for i in range(ny):
             y[i] = ys[k, i]
-        rhs(ts[k], y, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, eom, eOm, eknots, ecoef, edelays, tcode, tpar,
+        rhs(ts[k], y, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, sl, eom, eOm, eknots, ecoef, edelays, tcode, tpar,
             z, rv, F, fb, ib, Gw, dy, 0)
         for i in range(r):
             u[k, i] = z[2 * n + i]
@@ -388,6 +411,7 @@ def _evaluate_rows(km, exc, tcode, tpar, ts, ys):
 def _work_integrals(km, exc, tcode, tpar, A, B, C, ts, ys, hs):
     L, Wm, G, fs, fk = km.L, km.Wm, km.G, km.fs, km.fk
     Nr, n0, ld = km.Nr, km.n0, km.ld
+    sl = km.sl
     eom, eOm, eknots, ecoef, edelays = exc.om, exc.Om, exc.knots, exc.coef, exc.delays
     z, rv, F, fb, ib, Gw = make_work(km)
     N = ts.size
@@ -417,7 +441,7 @@ def _work_integrals(km, exc, tcode, tpar, A, B, C, ts, ys, hs):
                     for j in range(s):
                         a_ += A[s, j] * Kst[j, i]
                     ytmp[i] = y[i] + h * a_
-            rhs(ts[k] + C[s] * h, ytmp, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, eom, eOm, eknots, ecoef, edelays,
+            rhs(ts[k] + C[s] * h, ytmp, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, sl, eom, eOm, eknots, ecoef, edelays,
                 tcode, tpar, z, rv, F, fb, ib, Gw, Kst, s)
             p = powers(km, z, rv, F)
             for c_ in range(3):

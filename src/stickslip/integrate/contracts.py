@@ -20,7 +20,8 @@ Every quantity the right-hand side needs is linear in ``z = [q, v, u, u', u'']``
 coefficients (md,). Friction limits: element j's static limit is ``fs_j max(0, N_j)`` and its
 kinetic force ``fk_j max(0, N_j)`` with the normal force ``N_j = n0_j + Nr_j . z`` where
 ``ld_j`` (int8) is 1; a constant element (``ld_j = 0``) has ``N_j = 1``, so ``fs``/``fk`` are
-its forces in N (for a load-dependent one: the friction coefficients).
+its forces in N (for a load-dependent one: the friction coefficients). Slip laws ``sl`` (3, m):
+rows Stribeck velocity (m/s, 0 for Coulomb), exponent, viscous coefficient (N s/m).
 
 `KernelInput` -- the track input: a sum of harmonics (frequencies ``om`` (N,); ``Om`` (3r, 2N)
 maps ``s = [sin w_k t, cos w_k t]_k`` to their part of ``[u, u', u'']``, every channel's delay
@@ -33,8 +34,8 @@ from __future__ import annotations
 
 from collections import namedtuple
 
-KernelModel = namedtuple("KernelModel", ["L", "Wm", "G", "fs", "fk", "Nr", "n0", "ld", "cd", "n",
-                                         "m", "r", "p", "md"])
+KernelModel = namedtuple("KernelModel", ["L", "Wm", "G", "fs", "fk", "Nr", "n0", "ld", "cd", "sl",
+                                         "n", "m", "r", "p", "md"])
 
 KernelInput = namedtuple("KernelInput", ["om", "Om", "knots", "coef", "delays"])
 

@@ -26,7 +26,7 @@ _KERNELS = {
                   _rk.work_integrals_regularized),
     Karnopp: (_rk.rk_solve_karnopp, _rk.evaluate_rows_karnopp, _rk.work_integrals_karnopp),
 }
-#: the same for systems with load-dependent friction
+#: the general specializations: load-dependent friction, Stribeck and viscous slip laws
 _KERNELS_LOADED = {
     Regularized: (_rk.rk_solve_regularized_loaded, _rk.evaluate_rows_regularized_loaded,
                   _rk.work_integrals_regularized_loaded),
@@ -58,8 +58,9 @@ def solve(system, excitation, treatment, s) -> RunOutput:
     """Integrate with the explicit RK pair ``s.integrator`` (``s``: `simulate`'s checked
     settings)."""
     try:
-        solver, evaluate, works = (_KERNELS_LOADED if system.loaded.any() else
-                                   _KERNELS)[type(treatment)]
+        general = (system.loaded.any() or (system.v_stribeck > 0).any()
+                   or (system.friction_viscous > 0).any())
+        solver, evaluate, works = (_KERNELS_LOADED if general else _KERNELS)[type(treatment)]
     except KeyError:
         raise TypeError(f"no Runge-Kutta kernel for {type(treatment).__name__}") from None
     tab = TABLEAUS[s.integrator]

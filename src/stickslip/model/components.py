@@ -164,6 +164,12 @@ class FrictionElement:
     f_kinetic : float or None
         Kinetic (slip) force magnitude in N, ``0 < f_kinetic <= fs_max``; ``None`` (default) means
         equal to ``fs_max``, as in the seed paper (Table 1: FsMax = FslipMax = 5000 N).
+    v_stribeck, delta, viscous : float
+        A Stribeck slip law (``docs/friction.md``; default None: Coulomb): while slipping
+        ``Ff = sign(v) (f_kinetic + (fs_max - f_kinetic) exp(-|v / v_stribeck|^delta))
+        + viscous v`` -- the breakaway force ``fs_max`` at creeping speed falling to the
+        Coulomb level ``f_kinetic`` over ``v_stribeck`` (m/s), plus viscous friction
+        (N s/m, default 0). Under `Regularized` and `Karnopp`.
     """
 
     name: str
@@ -171,6 +177,9 @@ class FrictionElement:
     q: Point
     fs_max: float
     f_kinetic: float | None = None
+    v_stribeck: float | None = None
+    delta: float = 2.0
+    viscous: float = 0.0
 
     def __post_init__(self) -> None:
         _check_name("FrictionElement", self.name)
@@ -191,6 +200,7 @@ class FrictionElement:
                     "the kinetic force cannot exceed the static limit."
                 )
             object.__setattr__(self, "f_kinetic", fk)
+        _check_slip_law(self)
 
 
 LOAD_QUANTITIES = ("force", "deflection")
@@ -243,6 +253,10 @@ class LoadedFriction:
         Normal force at the static equilibrium in N (>= 0).
     load : tuple of Load
         The terms that make it follow the load.
+    v_stribeck, delta, viscous : float
+        A Stribeck slip law, as for `FrictionElement`: the coefficient falls from
+        ``mu_static`` to ``mu_kinetic`` over ``v_stribeck`` (m/s), ``Ff = sign(v) N (mu_k +
+        (mu_s - mu_k) exp(-|v / v_stribeck|^delta)) + viscous v``.
     """
 
     name: str
@@ -252,6 +266,9 @@ class LoadedFriction:
     mu_kinetic: float | None = None
     n0: float = 0.0
     load: tuple[Load, ...] = ()
+    v_stribeck: float | None = None
+    delta: float = 2.0
+    viscous: float = 0.0
 
     def __post_init__(self) -> None:
         _check_name("LoadedFriction", self.name)
@@ -280,6 +297,22 @@ class LoadedFriction:
         object.__setattr__(self, "load", load)
         if n0 == 0.0 and not load:
             raise ModelError(f"{self.name!r} has no normal force: give `n0` > 0 or `load` terms.")
+        _check_slip_law(self)
+
+
+def _check_slip_law(e) -> None:
+    """The Stribeck slip law's parameters of friction element ``e``, checked."""
+    if e.v_stribeck is not None:
+        object.__setattr__(e, "v_stribeck", check_positive(
+            "v_stribeck", e.v_stribeck, f"the Stribeck velocity of {e.name!r} in m/s"))
+    object.__setattr__(e, "delta", check_positive(
+        "delta", e.delta, f"the Stribeck exponent of {e.name!r}"))
+    vis = check_finite("viscous", e.viscous,
+                       f"the viscous friction coefficient of {e.name!r} in N s/m")
+    if vis < 0.0:
+        raise ModelError(f"`viscous` ({vis!r}) of {e.name!r} must be >= 0: it is the viscous "
+                         "friction coefficient in N s/m.")
+    object.__setattr__(e, "viscous", vis)
 
 
 Friction = FrictionElement | LoadedFriction

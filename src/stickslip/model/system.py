@@ -63,6 +63,9 @@ class System:
         Every friction element's limits as ``mu * max(0, N)`` with the normal force
         ``N = normal0 + normal_rows . [q, v, u, u']`` (m,), (m, 2n + 2r), (m,): for a constant
         element ``mu`` are its forces and ``N = 1``; ``loaded`` (bool, m) marks the others.
+    v_stribeck, stribeck_delta, friction_viscous : ndarray (m,)
+        The slip laws: Stribeck velocity (m/s; 0 for Coulomb), exponent, viscous coefficient
+        (N s/m).
     G : ndarray (m, m)
         Delassus matrix ``Wf^T M^-1 Wf`` of the friction elements.
 
@@ -99,6 +102,9 @@ class System:
     normal_rows: np.ndarray = field(init=False, repr=False)
     normal0: np.ndarray = field(init=False, repr=False)
     loaded: np.ndarray = field(init=False, repr=False)
+    v_stribeck: np.ndarray = field(init=False, repr=False)
+    stribeck_delta: np.ndarray = field(init=False, repr=False)
+    friction_viscous: np.ndarray = field(init=False, repr=False)
     G: np.ndarray = field(init=False, repr=False)
     _kernel: Any = field(init=False, repr=False, compare=False, default=None)
     _omega: Any = field(init=False, repr=False, compare=False, default=None)
@@ -213,6 +219,10 @@ class System:
         fk = np.array([e.f_kinetic if isinstance(e, FrictionElement)
                        else e.mu_kinetic * e.n0 for e in fr_el], float)
         normal = _normal_force(fr_el, elements, row, n, r)
+        slip = dict(  # the Stribeck slip laws (v_stribeck 0: Coulomb)
+            v_stribeck=np.array([e.v_stribeck or 0.0 for e in fr_el], float),
+            stribeck_delta=np.array([e.delta for e in fr_el], float),
+            friction_viscous=np.array([e.viscous for e in fr_el], float))
 
         set_("dof_names", tuple(dof))
         set_("dof_descriptions", tuple(ddesc))
@@ -229,7 +239,8 @@ class System:
         set_("input_names", ("x",) if r == 1 else tuple(f"x{i + 1}" for i in range(r)))
         for k, v in dict(M=M, Minv=Minv, D=D, K=K, Bk=Bk, Bc=Bc, friction=friction,
                          springs=springs, dampers=dampers, fs_max=friction.coef.copy(),
-                         f_kinetic=fk, G=friction.W.T @ Minv @ friction.W, **normal).items():
+                         f_kinetic=fk, G=friction.W.T @ Minv @ friction.W, **normal,
+                         **slip).items():
             if isinstance(v, np.ndarray):
                 v.setflags(write=False)
             set_(k, v)
@@ -366,8 +377,10 @@ class System:
         Nr[:, :2 * n + 2 * r] = self.normal_rows
         return KernelModel(L=c(L), Wm=c(self.Minv @ fr.W), G=c(self.G), fs=c(self.mu_static),
                            fk=c(self.mu_kinetic), Nr=c(Nr), n0=c(self.normal0),
-                           ld=np.array(self.loaded, np.int8), cd=c(dp.coef), n=n, m=m, r=r,
-                           p=p, md=int(dp.coef.size))
+                           ld=np.array(self.loaded, np.int8), cd=c(dp.coef),
+                           sl=c(np.vstack([self.v_stribeck, self.stribeck_delta,
+                                           self.friction_viscous]).reshape(3, m)),
+                           n=n, m=m, r=r, p=p, md=int(dp.coef.size))
 
 
 def _equilibrium_limit(e) -> float:

@@ -1,0 +1,103 @@
+"""Stribeck and viscous slip laws in simulations (`FrictionElement(v_stribeck=..., viscous=...)`)
+against independent scipy references written here, the energy balance, and Exact's refusal."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from stickslip import (
+    Body, BodyPoint, Exact, FrictionElement, Harmonic, Karnopp, ModelError, Regularized, Spring,
+    System, TrackPoint, simulate,
+)
+
+M, K, FS, FK, VS, DL, S2 = 500.0, 2e5, 900.0, 600.0, 0.02, 1.5, 300.0
+EXC = Harmonic(0.01, 12.0)
+
+
+def _system(**law):
+    """A body on a spring to the track, and a friction element to the track beside it."""
+    return System(bodies=(Body("m", M),), elements=(
+        Spring("k", BodyPoint("m"), TrackPoint(), K),
+        FrictionElement("f", BodyPoint("m"), TrackPoint(), FS, FK, **law)))
+
+
+def _slip(v):
+    return np.sign(v) * (FK + (FS - FK) * np.exp(-(np.abs(v) / VS) ** DL)) + S2 * v
+
+
+def _track(t):
+    return 0.01 * math.sin(12.0 * t), 0.12 * math.cos(12.0 * t)
+
+
+def test_tanh_stribeck_against_scipy():
+    C = 3000.0
+
+    def f(t, y):
+        u, du = _track(t)
+        v = y[1] - du
+        F = math.tanh(C * v) * (FK + (FS - FK) * math.exp(-(abs(v) / VS) ** DL)) + S2 * v
+        return [y[1], (-K * (y[0] - u) - F) / M]
+
+    ref = solve_ivp(f, (0.0, 2.0), [0.0, 0.0], method="DOP853", rtol=1e-12, atol=1e-14,
+                    dense_output=True)
+    res = simulate(_system(v_stribeck=VS, delta=DL, viscous=S2), EXC, Regularized(C),
+                   t_span=2.0, integrator="rk45", rtol=1e-11, atol=1e-13)
+    assert np.abs(res.q[:, 0] - ref.sol(res.t)[0]).max() <= 1e-8
+    # the force is the law: tanh(C v) times the Stribeck magnitude, plus viscous
+    v = res.vrel[:, 0]
+    want = np.tanh(C * v) * (FK + (FS - FK) * np.exp(-(np.abs(v) / VS) ** DL)) + S2 * v
+    np.testing.assert_allclose(res.Ff[:, 0], want, rtol=1e-12, atol=1e-9)
+    assert abs(res.energy_balance()["relative"]) < 1e-8
+
+
+def test_karnopp_stribeck_against_scipy():
+    eta = 1e-4
+
+    def f(t, y):
+        u, du = _track(t)
+        v = y[1] - du
+        if abs(v) < eta:  # stuck: the force that keeps v' = 0, within the static limit
+            ddu = -0.12 * 12.0 * math.sin(12.0 * t)
+            F = min(max(-K * (y[0] - u) - M * ddu, -FS), FS)
+        else:
+            F = float(_slip(v))
+        return [y[1], (-K * (y[0] - u) - F) / M]
+
+    ref = solve_ivp(f, (0.0, 2.0), [0.0, 0.0], method="RK45", rtol=1e-10, atol=1e-12,
+                    dense_output=True, max_step=1e-3)
+    res = simulate(_system(v_stribeck=VS, delta=DL, viscous=S2), EXC, Karnopp(eta),
+                   t_span=2.0, integrator="rk45", rtol=1e-10, atol=1e-12, max_step=1e-3)
+    # two discontinuous-RHS integrations: they agree to what the band switch allows
+    assert np.abs(res.q[:, 0] - ref.sol(res.t)[0]).max() <= 1e-6
+    slip = res.mode[:, 0] != 0
+    assert slip.any() and (~slip).any()  # it sticks and slips
+    np.testing.assert_allclose(res.Ff[slip, 0], _slip(res.vrel[slip, 0]), rtol=1e-12)
+    assert np.all(np.abs(res.Ff[~slip, 0]) <= FS * (1 + 1e-12))
+    assert abs(res.energy_balance()["relative"]) < 1e-6
+
+
+def test_stribeck_with_equal_limits_and_no_viscous_is_coulomb():
+    a = simulate(_system(), EXC, Karnopp(1e-4), t_span=1.0)
+    b = simulate(System(bodies=(Body("m", M),), elements=(
+        Spring("k", BodyPoint("m"), TrackPoint(), K),
+        FrictionElement("f", BodyPoint("m"), TrackPoint(), FS, FS, v_stribeck=VS))), EXC,
+        Karnopp(1e-4), t_span=1.0)
+    c = simulate(System(bodies=(Body("m", M),), elements=(
+        Spring("k", BodyPoint("m"), TrackPoint(), K),
+        FrictionElement("f", BodyPoint("m"), TrackPoint(), FS, FS))), EXC, Karnopp(1e-4),
+        t_span=1.0)
+    np.testing.assert_allclose(b.q, c.q, rtol=0, atol=1e-12)  # fs = fk: no Stribeck drop
+    assert abs(a.q[-1, 0] - c.q[-1, 0]) > 1e-4  # (and a kinetic force below it matters)
+
+
+def test_bad_slip_law_and_exact_refuses():
+    with pytest.raises(ModelError, match="v_stribeck"):
+        FrictionElement("f", BodyPoint("m"), TrackPoint(), FS, FK, v_stribeck=0.0)
+    with pytest.raises(ModelError, match="viscous"):
+        FrictionElement("f", BodyPoint("m"), TrackPoint(), FS, FK, viscous=-1.0)
+    with pytest.raises(ModelError, match="Exact does not propagate"):
+        simulate(_system(v_stribeck=VS), EXC, Exact(), t_span=0.1)

@@ -24,3 +24,18 @@ def test_random_structures_keep_their_invariants(seed, n_bodies, n_friction, pit
     # independent friction elements: at most one per DOF
     assume(n_friction <= n_bodies * (2 if pitch else 1))
     check(seed, n_bodies, n_friction, pitch, damping, kinetic_ratio, loaded, kind)
+
+
+# draws the long fuzz profile (benchmarks/fuzz.py) found failing, kept as regressions
+FOUND = [
+    # an element touching down from lift-off while moving was taken as starting at rest: the
+    # closed form found a false "comes to rest" root 0.1 ms later (its velocity back at the
+    # touchdown value) and slipped it against its velocity; 4.3 mm off DOP853 and Karnopp
+    dict(seed=436487150, n_bodies=3, n_friction=3, pitch=False, damping=False,
+         kinetic_ratio=0.7, loaded=True, kind="harmonic"),
+]
+
+
+def test_draws_the_fuzz_found():
+    for kw in FOUND:
+        check(**kw)

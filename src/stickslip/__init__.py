@@ -1,7 +1,7 @@
 """stickslip: fast, exact stick-slip simulation of linear structures with dry friction.
 
 One verb, `simulate`, on a `System` (e.g. the seed paper's `seed_2dof()`), an excitation
-(`Harmonic`, ...) and a friction treatment (`Regularized`, `Karnopp`, `Exact`).
+(`Harmonic`, ...) and a friction treatment (`Regularized`, `Karnopp`, `Exact`, `LuGreModel`, `DahlModel`).
 """
 
 from . import _cache
@@ -16,7 +16,7 @@ from .model import (
 )
 from .result import Result, Stats
 from .simulate import simulate
-from .treatments import TREATMENTS, Exact, Karnopp, Regularized
+from .treatments import TREATMENTS, DahlModel, Exact, Karnopp, LuGreModel, Regularized
 from .seed import compare, reproduce
 from .sweep import Dask, Processes, omega_grid, sweep
 
@@ -28,7 +28,7 @@ __all__ = [
     "LoadedFriction", "Load",
     "seed_2dof", "base_excited_1dof", "SEED_TABLE1", "manchester_benchmark", "MANCHESTER",
     "Harmonic", "HarmonicSum", "SampledTrack",
-    "Regularized", "Karnopp", "Exact", "TREATMENTS",
+    "Regularized", "Karnopp", "Exact", "LuGreModel", "DahlModel", "TREATMENTS",
     "ModelError", "SolverError",
     "sweep", "omega_grid", "Processes", "Dask", "compare", "reproduce",
 ]

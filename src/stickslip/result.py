@@ -72,6 +72,9 @@ class Result:
         first access (the constructor takes the array or a function returning it).
     is_event : ndarray (N,) of bool
         True on rows recorded at an event (Exact only).
+    friction_state : ndarray (N, m) or None
+        The dynamic models' internal state of each friction element: LuGre's bristle
+        deflection (m), Dahl's force (N); None for the other treatments.
     events : ndarray (E,) structured, fields ``t``, ``element``, ``kind``
         Every mode switch (Exact only); ``kind`` is ``"stick"`` (slip -> stick), ``"slip"``
         or ``"lift"`` (a `LoadedFriction`'s normal force reached zero).
@@ -95,6 +98,7 @@ class Result:
     is_event: np.ndarray | None = None
     events: np.ndarray | None = None
     settings: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
+    friction_state: np.ndarray | None = None
     work: InitVar[Any] = None
     _work: Any = field(init=False, repr=False, default=None)
 
@@ -122,11 +126,14 @@ class Result:
     @property
     def energy(self) -> np.ndarray:
         """Mechanical energy (N,) in J: kinetic + spring (gravity omitted: displacements are
-        from static equilibrium)."""
+        from static equilibrium), plus what the dynamic friction models' bristles hold."""
         sp = self.system.springs
         z = self.q @ sp.W + self.u @ sp.Beta.T
         kin = 0.5 * np.einsum("ij,jk,ik->i", self.v, self.system.M, self.v)
-        return kin + 0.5 * (z**2 * sp.coef).sum(axis=1)
+        e = kin + 0.5 * (z**2 * sp.coef).sum(axis=1)
+        if self.friction_state is not None:  # held by the bristles (LuGre, Dahl)
+            e = e + self.treatment.stored_energy(self.friction_state).sum(axis=1)
+        return e
 
     @property
     def recorded(self) -> bool:
@@ -145,10 +152,15 @@ class Result:
         """Energy budget over the run (J): ``E(end) - E(0) = W_track - W_friction - W_viscous``.
 
         Returns the terms, the ``residual`` and ``relative`` (residual over the largest term).
+        Under the dynamic models (LuGre, Dahl) the energy includes what the bristles hold, and
+        ``dissipated_friction`` is the friction work less its change.
         """
         self._require_record("energy_balance()")
         e = self.energy
         w_in, w_fr, w_vi = self.work[-1]
+        if self.friction_state is not None:  # of the work on the bristles, what they keep
+            st = self.treatment.stored_energy(self.friction_state[[0, -1]]).sum(axis=1)
+            w_fr -= st[1] - st[0]
         de = e[-1] - e[0]
         residual = de - (w_in - w_fr - w_vi)
         scale = max(abs(w_in), abs(w_fr), abs(w_vi), float(np.max(np.abs(e))), 1e-300)
@@ -222,6 +234,9 @@ class Result:
             cols[f"Ff{j + 1}"] = self.Ff[:, j]
         for j in range(s.n_friction):
             cols[f"mode{j + 1}"] = self.mode[:, j]
+        if self.friction_state is not None:  # LuGre: bristle deflection (m); Dahl: force (N)
+            for j in range(s.n_friction):
+                cols[f"zf{j + 1}"] = self.friction_state[:, j]
         cols["h"] = self.h
         return cols
 
@@ -366,4 +381,6 @@ def build_result(system, excitation, treatment, run: RunOutput) -> Result:
         mode=np.ascontiguousarray(run.mode, dtype=np.int8), h=run.h, stats=stats,
         is_event=None if run.is_event is None else np.array(run.is_event, dtype=bool),
         events=events, settings=MappingProxyType(dict(run.settings)), work=run.work,
+        friction_state=np.ascontiguousarray(run.y[:, 2 * n:]) if run.y.shape[1] > 2 * n
+        else None,
     )

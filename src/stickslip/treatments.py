@@ -12,6 +12,9 @@ comparisons are fair (see ``docs/design.md``, "Treatments").
   by the box problem (`stickslip.integrate._box`).
 * `Exact()` (``"exact"``) -- set-valued Coulomb friction, event-driven: ``vrel == 0`` exactly
   while stuck, events located to rounding, exact propagation between events.
+* `LuGreModel(sigma0, sigma1)` (``"lugre"``) and `DahlModel(sigma0, alpha)` (``"dahl"``) --
+  dynamic friction models: one internal state per element joins the integrated state
+  (``Result.friction_state``); no set-valued stick, pre-sliding instead.
 
 `TREATMENTS` maps each name to its class; every class lists its parameters (name, default,
 unit, meaning) in its dataclass fields' metadata, read by `parameters`, and its ``name``
@@ -179,10 +182,113 @@ class Exact:
         return self.label
 
 
-Treatment = Regularized | Karnopp | Exact
+@dataclass(frozen=True, slots=True)
+class LuGreModel:
+    """The LuGre dynamic friction model (Canudas de Wit et al. 1995) in every friction element:
+    one bristle deflection ``z`` (m) per element joins the state,
+    ``z' = v - sigma0 |v| z / g(v)``, ``Ff = sigma0 z + sigma1 z' + viscous v``, with the
+    element's Stribeck curve ``g(v) = f_kinetic + (fs_max - f_kinetic) exp(-|v / vs|^delta)``
+    (its ``v_stribeck``, else this treatment's). No set-valued stick: pre-sliding instead
+    (``docs/friction.md``).
+
+    Parameters
+    ----------
+    sigma0 : float
+        Bristle stiffness in N/m (> 0): the pre-sliding displacement is about
+        ``fs_max / sigma0``.
+    sigma1 : float
+        Bristle damping in N s/m (>= 0).
+    v_stribeck : float
+        Stribeck velocity in m/s of the elements that give none.
+    stick_velocity : float
+        Rows with ``|vrel|`` below it count as stuck (``mode`` 0): a reading, as for tanh.
+    """
+
+    sigma0: float = _param(1e8, "N/m", "LuGre bristle stiffness")
+    sigma1: float = _param(0.0, "N s/m", "LuGre bristle damping")
+    v_stribeck: float = _param(1e-3, "m/s", "LuGre Stribeck velocity of elements without one")
+    stick_velocity: float = _param(1e-5, "m/s", "relative speed below which a LuGre element "
+                                   "counts as stuck")
+
+    name: ClassVar[str] = "lugre"
+    short: ClassVar[str] = "LuGre"
+    label: ClassVar[str] = "dynamic (LuGre)"
+    solver: ClassVar[str] = "rk"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "sigma0", check_positive(
+            "sigma0", self.sigma0, "the LuGre bristle stiffness in N/m"))
+        object.__setattr__(self, "sigma1", check_positive(
+            "sigma1", self.sigma1, "the LuGre bristle damping in N s/m", allow_zero=True))
+        object.__setattr__(self, "v_stribeck", check_positive(
+            "v_stribeck", self.v_stribeck, "the LuGre Stribeck velocity in m/s"))
+        object.__setattr__(self, "stick_velocity", check_positive(
+            "stick_velocity", self.stick_velocity, "the stick reading's speed in m/s"))
+
+    @property
+    def stick_band(self) -> float:
+        return self.stick_velocity
+
+    def stored_energy(self, state) -> np.ndarray:
+        """Energy (J) held by the bristles (N, m): ``sigma0 z^2 / 2``."""
+        return 0.5 * self.sigma0 * np.asarray(state) ** 2
+
+    def describe(self) -> str:
+        return f"{self.label}, σ0 = {self.sigma0:g} N/m, σ1 = {self.sigma1:g} N s/m"
+
+
+@dataclass(frozen=True, slots=True)
+class DahlModel:
+    """Dahl's friction model (1968) in every friction element: its force ``F`` (N) joins the
+    state, ``F' = sigma0 v (1 - F sign(v) / f_kinetic)^alpha``, plus the element's viscous
+    term -- a force that rises with stiffness ``sigma0`` after each reversal towards
+    ``+-f_kinetic`` (``docs/friction.md``).
+
+    Parameters
+    ----------
+    sigma0 : float
+        Stiffness at a reversal in N/m (> 0).
+    alpha : float
+        Shape exponent (> 0; 1 is the usual choice).
+    stick_velocity : float
+        Rows with ``|vrel|`` below it count as stuck (``mode`` 0).
+    """
+
+    sigma0: float = _param(1e8, "N/m", "Dahl stiffness at a reversal")
+    alpha: float = _param(1.0, "1", "Dahl shape exponent")
+    stick_velocity: float = _param(1e-5, "m/s", "relative speed below which a Dahl element "
+                                   "counts as stuck")
+
+    name: ClassVar[str] = "dahl"
+    short: ClassVar[str] = "Dahl"
+    label: ClassVar[str] = "dynamic (Dahl)"
+    solver: ClassVar[str] = "rk"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "sigma0", check_positive(
+            "sigma0", self.sigma0, "the Dahl stiffness in N/m"))
+        object.__setattr__(self, "alpha", check_positive(
+            "alpha", self.alpha, "the Dahl shape exponent"))
+        object.__setattr__(self, "stick_velocity", check_positive(
+            "stick_velocity", self.stick_velocity, "the stick reading's speed in m/s"))
+
+    @property
+    def stick_band(self) -> float:
+        return self.stick_velocity
+
+    def stored_energy(self, state) -> np.ndarray:
+        """Energy (J) held elastically (N, m): ``F^2 / (2 sigma0)``."""
+        return 0.5 * np.asarray(state) ** 2 / self.sigma0
+
+    def describe(self) -> str:
+        return f"{self.label}, σ0 = {self.sigma0:g} N/m, α = {self.alpha:g}"
+
+
+Treatment = Regularized | Karnopp | Exact | LuGreModel | DahlModel
 
 #: name -> treatment class: the one registry (read by simulate, the sweep, the study, the CLI)
-TREATMENTS = MappingProxyType({cls.name: cls for cls in (Regularized, Karnopp, Exact)})
+TREATMENTS = MappingProxyType({cls.name: cls for cls in (Regularized, Karnopp, Exact,
+                                                         LuGreModel, DahlModel)})
 #: accepted aliases of registry names
 ALIASES = MappingProxyType({"regularized": "tanh", "switch": "karnopp"})
 

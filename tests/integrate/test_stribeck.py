@@ -101,3 +101,70 @@ def test_bad_slip_law_and_exact_refuses():
         FrictionElement("f", BodyPoint("m"), TrackPoint(), FS, FK, viscous=-1.0)
     with pytest.raises(ModelError, match="Exact does not propagate"):
         simulate(_system(v_stribeck=VS), EXC, Exact(), t_span=0.1)
+
+
+# ------------------------------------------------------------------------------------------
+# the dynamic models (LuGre, Dahl): one internal state per element
+# ------------------------------------------------------------------------------------------
+def test_lugre_treatment_against_scipy():
+    from stickslip import LuGreModel
+
+    s0, s1 = 1e6, 2e3
+    tr = LuGreModel(sigma0=s0, sigma1=s1)
+
+    def f(t, y):
+        u, du = _track(t)
+        v = y[1] - du
+        g = FK + (FS - FK) * math.exp(-(abs(v) / VS) ** DL)
+        dz = v - s0 * abs(v) * y[2] / g
+        F = s0 * y[2] + s1 * dz + S2 * v
+        return [y[1], (-K * (y[0] - u) - F) / M, dz]
+
+    ref = solve_ivp(f, (0.0, 2.0), [0.0, 0.0, 0.0], method="DOP853", rtol=1e-12, atol=1e-14,
+                    dense_output=True)
+    res = simulate(_system(v_stribeck=VS, delta=DL, viscous=S2), EXC, tr, t_span=2.0,
+                   integrator="rk45", rtol=1e-11, atol=1e-13)
+    Y = ref.sol(res.t)
+    assert np.abs(res.q[:, 0] - Y[0]).max() <= 1e-8
+    assert np.abs(res.friction_state[:, 0] - Y[2]).max() <= 1e-10  # the bristle, m
+    # the force is the law's, and the balance closes with the bristles' energy in it
+    z = res.friction_state[:, 0]
+    v = res.vrel[:, 0]
+    g = FK + (FS - FK) * np.exp(-(np.abs(v) / VS) ** DL)
+    dz = v - s0 * np.abs(v) * z / g
+    np.testing.assert_allclose(res.Ff[:, 0], s0 * z + s1 * dz + S2 * v, rtol=1e-10, atol=1e-8)
+    eb = res.energy_balance()
+    assert abs(eb["relative"]) < 1e-8 and eb["dissipated_friction"] > 0
+
+
+def test_dahl_treatment_against_scipy():
+    from stickslip import DahlModel
+
+    s0 = 2e6
+    tr = DahlModel(sigma0=s0)
+
+    def f(t, y):
+        u, du = _track(t)
+        v = y[1] - du
+        dF = s0 * v * max(1.0 - y[2] * np.sign(v) / FK, 0.0)
+        return [y[1], (-K * (y[0] - u) - y[2]) / M, dF]
+
+    ref = solve_ivp(f, (0.0, 2.0), [0.0, 0.0, 0.0], method="DOP853", rtol=1e-12, atol=1e-14,
+                    dense_output=True)
+    res = simulate(_system(), EXC, tr, t_span=2.0, integrator="rk45", rtol=1e-11,
+                   atol=1e-13)
+    Y = ref.sol(res.t)
+    assert np.abs(res.q[:, 0] - Y[0]).max() <= 1e-8
+    np.testing.assert_allclose(res.Ff[:, 0], res.friction_state[:, 0], rtol=0, atol=0)
+    assert np.all(np.abs(res.Ff[:, 0]) <= FK * (1 + 1e-9))  # it tends to +-Fc, never beyond
+    assert abs(res.energy_balance()["relative"]) < 1e-8
+
+
+def test_dynamic_models_refuse_load_dependent_elements():
+    from stickslip import LoadedFriction, LuGreModel
+
+    sy = System(bodies=(Body("m", M),), elements=(
+        Spring("k", BodyPoint("m"), TrackPoint(), K),
+        LoadedFriction("f", BodyPoint("m"), TrackPoint(), 0.3, n0=3000.0)))
+    with pytest.raises(ModelError, match="load-dependent"):
+        simulate(sy, EXC, LuGreModel(), t_span=0.1)

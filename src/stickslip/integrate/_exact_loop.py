@@ -291,12 +291,15 @@ def _solve(kind, em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells, 
             nrow -= 1  # nothing switched (a grazing contact): the row before is not an event row
         # the relative velocity of an element that just broke away or reversed starts at zero:
         # its root here is known (deflated, not found again) -- unless an input's velocity jump
-        # drove it through rest (it then starts away from zero)
+        # drove it through rest (it then starts away from zero), or it touched down from
+        # lift-off while moving (its velocity is then whatever it is: deflating it made a
+        # false "comes to rest" root where the velocity came back to its touchdown value)
         for e in range(mc.nev[slot]):
             j = mc.einfo[slot, e, 0]
             kz[e] = (mc.einfo[slot, e, 1] == EV_ZERO and mode[j] != mode_prev[j]
                      and (mode_prev[j] == STICK or fired[j] != FIRED_NONE)
-                     and fired[j] != FIRED_TORN)
+                     and fired[j] != FIRED_TORN
+                     and (mode_prev[j] != LIFTED or at_rest(em, j, z)))
         if t >= t1:
             break
     if not record and (nrow < 2 or ts[nrow - 1] != t):

@@ -36,6 +36,9 @@ KARNOPP = 1
 #: even never taken, slowed the constant-limit kernels' hot loop by half)
 REGULARIZED_LOADED = 2
 KARNOPP_LOADED = 3
+#: the dynamic models: one internal state per friction element after the 2n mechanical ones
+LUGRE = 4
+DAHL = 5
 
 SAFETY = 0.9  # scipy.integrate._ivp.rk: the same three constants, so the steps are the same
 MIN_FACTOR = 0.2
@@ -109,6 +112,27 @@ def rhs(t, y, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, sl, eom, eOm, eknots, ecoef
                 F[j] += sl[2, j] * g
             else:
                 F[j] = fk[j] * math.tanh(C * g)
+    elif tcode == LUGRE:  # the bristle deflections y[2n:] and their rates (in fb[4])
+        s0 = tpar[0]
+        s1 = tpar[1]
+        for j in range(m):
+            g = rv[n + j]
+            vs = sl[0, j] if sl[0, j] > 0.0 else tpar[2]
+            cur = fk[j] + (fs[j] - fk[j]) * math.exp(-(abs(g) / vs) ** sl[1, j])
+            zj = y[2 * n + j]
+            dz = g - s0 * abs(g) * zj / cur
+            fb[4, j] = dz
+            F[j] = s0 * zj + s1 * dz + sl[2, j] * g
+    elif tcode == DAHL:  # the Dahl forces y[2n:] and their rates (in fb[4])
+        s0 = tpar[0]
+        al = tpar[1]
+        for j in range(m):
+            g = rv[n + j]
+            fj = y[2 * n + j]
+            sg = 1.0 if g > 0.0 else (-1.0 if g < 0.0 else 0.0)
+            w = max(1.0 - fj * sg / fk[j], 0.0)
+            fb[4, j] = s0 * g * (w if al == 1.0 else w ** al)
+            F[j] = fj + sl[2, j] * g
     else:  # KARNOPP: slip outside the band, consistent stick forces inside (box problem)
         eta = tpar[0]
         ns = 0
@@ -144,6 +168,9 @@ def rhs(t, y, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, sl, eom, eOm, eknots, ecoef
             s -= Wm[i, j] * F[j]
         out[k, i] = y[n + i]
         out[k, n + i] = s
+    if tcode == LUGRE or tcode == DAHL:
+        for j in range(m):
+            out[k, 2 * n + j] = fb[4, j]
 
 
 @njit(cache=True)
@@ -241,7 +268,7 @@ def _rk_solve(km, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
     m = km.m
     r = km.r
     ns = B.size
-    ny = 2 * n
+    ny = y0.size  # 2n, plus one internal state per element for LuGre and Dahl
     Kst = np.empty((ns + 1, ny))  # stages; row 0 holds f(t, y), row ns f(t + h, y_new) (FSAL)
     ytmp = np.empty(ny)
     ynew = np.empty(ny)
@@ -383,7 +410,7 @@ def _evaluate_rows(km, exc, tcode, tpar, ts, ys):
     z, rv, F, fb, ib, Gw = make_work(km)
     N = ts.size
     n, m, r = km.n, km.m, km.r
-    ny = 2 * n
+    ny = ys.shape[1]
     dy = np.empty((1, ny))
     y = np.empty(ny)
     u = np.empty((N, r))
@@ -416,7 +443,7 @@ def _work_integrals(km, exc, tcode, tpar, A, B, C, ts, ys, hs):
     z, rv, F, fb, ib, Gw = make_work(km)
     N = ts.size
     n, m, r = km.n, km.m, km.r
-    ny = 2 * n
+    ny = ys.shape[1]
     ns = B.size
     Kst = np.empty((ns + 1, ny))
     Pst = np.empty((ns + 1, 3))
@@ -519,3 +546,41 @@ def work_integrals_regularized_loaded(km, exc, tpar, A, B, C, ts, ys, hs):
 @njit(cache=True)
 def work_integrals_karnopp_loaded(km, exc, tpar, A, B, C, ts, ys, hs):
     return _work_integrals(km, exc, KARNOPP_LOADED, tpar, A, B, C, ts, ys, hs)
+
+
+@njit(cache=True)
+def rk_solve_lugre(km, exc, tpar, A, B, C, E, error_order, t0, t1, y0,
+                   rtol, atol, first_step, max_step, max_steps, record):
+    """`_rk_solve` for the LuGre model (``tpar``: sigma0, sigma1, default Stribeck velocity;
+    ``y0``: 2n mechanical states, then the m bristle deflections)."""
+    return _rk_solve(km, exc, LUGRE, tpar, A, B, C, E, error_order, t0, t1, y0,
+                     rtol, atol, first_step, max_step, max_steps, record)
+
+
+@njit(cache=True)
+def evaluate_rows_lugre(km, exc, tpar, ts, ys):
+    return _evaluate_rows(km, exc, LUGRE, tpar, ts, ys)
+
+
+@njit(cache=True)
+def work_integrals_lugre(km, exc, tpar, A, B, C, ts, ys, hs):
+    return _work_integrals(km, exc, LUGRE, tpar, A, B, C, ts, ys, hs)
+
+
+@njit(cache=True)
+def rk_solve_dahl(km, exc, tpar, A, B, C, E, error_order, t0, t1, y0,
+                  rtol, atol, first_step, max_step, max_steps, record):
+    """`_rk_solve` for Dahl's model (``tpar``: sigma0, alpha; ``y0``: 2n mechanical states,
+    then the m Dahl forces)."""
+    return _rk_solve(km, exc, DAHL, tpar, A, B, C, E, error_order, t0, t1, y0,
+                     rtol, atol, first_step, max_step, max_steps, record)
+
+
+@njit(cache=True)
+def evaluate_rows_dahl(km, exc, tpar, ts, ys):
+    return _evaluate_rows(km, exc, DAHL, tpar, ts, ys)
+
+
+@njit(cache=True)
+def work_integrals_dahl(km, exc, tpar, A, B, C, ts, ys, hs):
+    return _work_integrals(km, exc, DAHL, tpar, A, B, C, ts, ys, hs)

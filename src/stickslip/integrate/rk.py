@@ -1,4 +1,5 @@
-"""Driver of the Runge-Kutta family (`Regularized`, `Karnopp`): arrays in, `RunOutput` out.
+"""Driver of the Runge-Kutta family (`Regularized`, `Karnopp`, `LuGreModel`, `DahlModel`):
+arrays in, `RunOutput` out.
 
 The compiled kernels are in ``_rk.py``; this module picks the treatment's specialization,
 loads it once per process (`_warm.once`), times the compiled solve and evaluates the rows
@@ -14,7 +15,8 @@ import numpy as np
 
 from ..excitation import kernel_input
 from ..result import RunOutput
-from ..treatments import Karnopp, Regularized
+from ..errors import ModelError
+from ..treatments import DahlModel, Karnopp, LuGreModel, Regularized
 from . import _rk
 from ._inputs import input_scales
 from ._warm import once
@@ -25,7 +27,11 @@ _KERNELS = {
     Regularized: (_rk.rk_solve_regularized, _rk.evaluate_rows_regularized,
                   _rk.work_integrals_regularized),
     Karnopp: (_rk.rk_solve_karnopp, _rk.evaluate_rows_karnopp, _rk.work_integrals_karnopp),
+    LuGreModel: (_rk.rk_solve_lugre, _rk.evaluate_rows_lugre, _rk.work_integrals_lugre),
+    DahlModel: (_rk.rk_solve_dahl, _rk.evaluate_rows_dahl, _rk.work_integrals_dahl),
 }
+#: the dynamic models: one internal state per friction element
+DYNAMIC = (LuGreModel, DahlModel)
 #: the general specializations: load-dependent friction, Stribeck and viscous slip laws
 _KERNELS_LOADED = {
     Regularized: (_rk.rk_solve_regularized_loaded, _rk.evaluate_rows_regularized_loaded,
@@ -51,20 +57,46 @@ def input_step_bound(ki) -> float:
 def _parameters(treatment) -> np.ndarray:
     if isinstance(treatment, Regularized):
         return np.array([treatment.C, treatment.stick_level])
+    if isinstance(treatment, LuGreModel):
+        return np.array([treatment.sigma0, treatment.sigma1, treatment.v_stribeck])
+    if isinstance(treatment, DahlModel):
+        return np.array([treatment.sigma0, treatment.alpha])
     return np.array([treatment.eta, 0.0])
+
+
+def _internal_state(system, treatment, s):
+    """The initial state and absolute tolerances extended by the dynamic models' internal
+    states (zero at the start: unloaded bristles), each with a tolerance of ``ATOL_PER_SCALE``
+    times its scale (the pre-sliding deflection ``fs / sigma0`` in m for LuGre, the force
+    ``fs`` in N for Dahl)."""
+    if not isinstance(treatment, DYNAMIC):
+        return s.y0, s.atol
+    from ..simulate import ATOL_PER_SCALE
+
+    if system.loaded.any():
+        raise ModelError(f"{type(treatment).__name__} needs constant friction limits; "
+                         f"{system.friction_names[int(np.argmax(system.loaded))]!r} is "
+                         "load-dependent: use Karnopp, Regularized or Exact for it.")
+    scale = system.mu_static / (treatment.sigma0 if isinstance(treatment, LuGreModel)
+                                else 1.0)
+    m = system.n_friction
+    return (np.concatenate([s.y0, np.zeros(m)]),
+            np.concatenate([s.atol, ATOL_PER_SCALE * scale]))
 
 
 def solve(system, excitation, treatment, s) -> RunOutput:
     """Integrate with the explicit RK pair ``s.integrator`` (``s``: `simulate`'s checked
     settings)."""
     try:
-        general = (system.loaded.any() or (system.v_stribeck > 0).any()
-                   or (system.friction_viscous > 0).any())
+        general = not isinstance(treatment, DYNAMIC) and (
+            system.loaded.any() or (system.v_stribeck > 0).any()
+            or (system.friction_viscous > 0).any())
         solver, evaluate, works = (_KERNELS_LOADED if general else _KERNELS)[type(treatment)]
     except KeyError:
         raise TypeError(f"no Runge-Kutta kernel for {type(treatment).__name__}") from None
     tab = TABLEAUS[s.integrator]
     km = system.kernel_model()
+    y0, atol = _internal_state(system, treatment, s)
     exc = kernel_input(excitation, system.input_delays)
     tpar = _parameters(treatment)
     A, B, C, E = (np.array(x) for x in (tab.a, tab.b, tab.c, tab.e))
@@ -73,10 +105,10 @@ def solve(system, excitation, treatment, s) -> RunOutput:
     # for every new shape)
     args = (km, exc, tpar, A, B, C, E, tab.error_order)
     once(solver,
-         lambda: solver(*args, 0.0, 1e-9, s.y0, 1e-3, s.atol, 0.0, math.inf, 1, False))
+         lambda: solver(*args, 0.0, 1e-9, y0, 1e-3, atol, 0.0, math.inf, 1, False))
     h_max = min(s.max_step, input_step_bound(exc))
     tic = time.perf_counter()
-    run = solver(*args, s.t0, s.t1, s.y0, s.rtol, s.atol, s.first_step or 0.0, h_max,
+    run = solver(*args, s.t0, s.t1, y0, s.rtol, atol, s.first_step or 0.0, h_max,
                  s.max_steps, s.record)
     wall = time.perf_counter() - tic
     ts, ys = run.ts, run.ys
@@ -87,11 +119,11 @@ def solve(system, excitation, treatment, s) -> RunOutput:
     return RunOutput(
         t=ts, y=ys, a=rows.acc, u=rows.u, du=rows.du, vrel=rows.vrel, Ff=rows.Ff,
         mode=_modes(treatment, rows.vrel, rows.Ff,
-                    system.kinetic_force(ys, rows.u, rows.du)), h=hs,
+                    system.kinetic_force(ys[:, :2 * system.n_dof], rows.u, rows.du)), h=hs,
         work=lambda: works(km, exc, tpar, A, B, C, ts, ys, hs),
         n_steps=run.n_steps, n_rejected=run.n_rejected, nfev=run.nfev, wall_time_s=wall,
         status=run.status, integrator=s.integrator, t_stop=float(ts[-1]),
-        settings={"rtol": s.rtol, "atol": s.atol.tolist(), "record": s.record, "max_step": h_max},
+        settings={"rtol": s.rtol, "atol": atol.tolist(), "record": s.record, "max_step": h_max},
         detail=f"{run.n_steps} steps",
     )
 
@@ -102,6 +134,8 @@ def _modes(treatment, vrel, Ff, f_kinetic) -> np.ndarray:
     sgn = np.where(vrel > 0, 1, -1).astype(np.int8)
     if isinstance(treatment, Karnopp):
         stuck = np.abs(vrel) < treatment.eta
+    elif isinstance(treatment, DYNAMIC):
+        stuck = np.abs(vrel) < treatment.stick_velocity
     else:
         stuck = np.abs(Ff) < treatment.stick_level * f_kinetic
     return np.where(stuck, 0, sgn).astype(np.int8)

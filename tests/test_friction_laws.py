@@ -183,3 +183,20 @@ def test_cli_fit(tmp_path, capsys):
         main(["fit", str(tmp_path / "loops.csv"), "--law", "dahl", "--free", "sigma9",
               "--out", str(tmp_path / "fit")])
     assert e.value.code == 2 and "sigma9" in capsys.readouterr().err
+
+
+def test_seed_study_of_friction_laws():
+    from stickslip.seed.laws import friction_law_study, stribeck_2dof
+
+    sy = stribeck_2dof()
+    assert list(sy.fs_max) == [5000.0, 5000.0] and list(sy.f_kinetic) == [3500.0, 3500.0]
+    rows, res = friction_law_study(t_end=2.0, min_time_s=0.0)
+    assert [r["law"] for r in rows] == ["Coulomb", "Stribeck", "LuGre"]
+    for r in rows:
+        assert r["status"] == "success" and r["wall_time_s"] > 0
+    for law in ("Coulomb", "Stribeck"):  # set-valued: within the static limit, and stuck
+        assert np.abs(res[law].Ff).max() <= 5000.0 * (1 + 1e-9)
+        assert min(rows[["Coulomb", "Stribeck"].index(law)]["stick_fraction"].values()) > 0.1
+    for law in res:
+        assert abs(res[law].energy_balance()["relative"]) < 1e-3
+    assert res["Coulomb"].stats.n_events > 0 and rows[2]["n_events"] == 0

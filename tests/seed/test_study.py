@@ -88,7 +88,7 @@ def _png_size(path):
 FIGURES = ["fig2_velocities.png", "fig3_friction_forces.png", "fig4_step_size.png",
            "fig5_relative_velocities.png", "fig6_relative_velocities_x50.png",
            "fig7_friction_laws.png", "fig8_time_ratio.png", "fig_eta_study.png",
-           "fig_C_study.png"]
+           "fig_C_study.png", "fig_friction_laws.png"]
 
 
 def test_reproduce_reduced_grid(tmp_path):

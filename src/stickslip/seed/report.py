@@ -33,6 +33,21 @@ def _environment():
     return env
 
 
+def _law_table(rows, system) -> dict:
+    """The friction-law comparison (`seed.laws`) as a table."""
+    names = system.friction_names
+    header = (["law", "treatment"] + [f"stuck {n}" for n in names]
+              + [f"max abs Ff {n} [N]" for n in names]
+              + ["max abs y2 [mm]", "friction dissipation [J]", "steps", "events",
+                 "solve [ms]"])
+    body = [[r["law"], r["treatment"]] + [f"{r['stick_fraction'][n]:.1%}" for n in names]
+            + [fmt(r["max_abs_Ff_N"][n]) for n in names]
+            + [fmt(r["max_abs_y2_m"] * 1e3), fmt(r["dissipated_friction_J"]),
+               str(r["n_steps"]), str(r["n_events"]), fmt(r["wall_time_s"] * 1e3)]
+            for r in rows]
+    return {"header": header, "body": body}
+
+
 def _study_table(rows, pname, label, system) -> dict:
     head = (["case", label, "status", "RHS evals", "wall [ms]"]
             + [f"stick {el} [%]" for el in system.friction_names]
@@ -88,6 +103,7 @@ def context_for(ctx: dict, elapsed: float) -> dict:
         "fig8_table": fig8_table, "fig8_at": fig8_at,
         "eta_table": _study_table(ctx["eta_rows"], "eta", "η [m/s]", system),
         "c_table": _study_table(ctx["c_rows"], "C", "C [s/m]", system),
+        "law_table": _law_table(ctx["law_rows"], system),
         "errors": {"header": header,
                    "body": [[r.criterion, r.quantity, r.unit] + [fmt(v) for v in r.values]
                             for r in errs]},

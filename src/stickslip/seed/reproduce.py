@@ -27,6 +27,7 @@ from ..sweep import Processes, omega_grid, sweep
 from ..treatments import Exact, Karnopp, Regularized
 from . import figures as F
 from .compare import C_STUDY, ETA_STUDY, SEED_CASE, SEED_TOLERANCES, Comparison, compare, jsonable
+from .laws import fig_friction_laws, friction_law_study
 from .report import render_report
 
 #: the η and C studies at single cases (name -> (A in m, ω in rad/s))
@@ -173,11 +174,17 @@ def reproduce(
     save(F.fig_C_study(c_rows, "Exact"), "fig_C_study.png")
     t0 = lap("η and C studies at two cases", t0)
 
+    # beyond Coulomb (seed §2.2-2.3): Stribeck and LuGre dampers on the seed's case
+    law_rows, law_results = friction_law_study(sc["amplitude"], sc["omega"], sc["t_end"])
+    save(fig_friction_laws(law_results, t_window=win), "fig_friction_laws.png")
+    t0 = lap("friction laws (Coulomb, Stribeck, LuGre)", t0)
+
     summary8 = fig8_summary(ds8)
     study = {"comparison": cmp_.to_dict(), "fig8_summary": summary8, "eta_study": eta_rows,
-             "C_study": c_rows, "reference": "Exact", "timings_s": timings}
+             "C_study": c_rows, "friction_laws": law_rows, "reference": "Exact",
+             "timings_s": timings}
     context = dict(comparison=cmp_, ds8=ds8, summary8=summary8, eta_rows=eta_rows,
-                   c_rows=c_rows, system=system, timings=timings, engine=engine,
+                   c_rows=c_rows, law_rows=law_rows, system=system, timings=timings, engine=engine,
                    n_omega=n_omega, timing_workers=Processes(timing_workers))
     elapsed = time.perf_counter() - tic
     md, page = render_report(context, outdir, elapsed)

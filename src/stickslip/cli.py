@@ -558,20 +558,40 @@ def ride(vehicle, vparams, track, speeds, distance, treatment, seed, harmonics, 
 
 @cli.command()
 @click.argument("loops", type=click.Path(dir_okay=False))
-@click.option("--law", type=click.Choice(["coulomb", "stribeck", "dahl", "lugre"]),
-              default="stribeck", show_default=True, help="The friction law to fit.")
+@click.option("--law", type=click.Choice(["coulomb", "stribeck", "dahl", "lugre", "learned"]),
+              default="stribeck", show_default=True,
+              help="The friction law to fit; learned: a neural-network slip law.")
+@click.option("--hidden", type=int, default=16, show_default=True,
+              help="learned: hidden units of the network.")
+@click.option("--holdout", type=float, default=0.25, show_default=True,
+              help="learned: fraction of the samples (the last ones) held out to score it.")
 @click.option("--fix", "fixed", type=_Setting(), multiple=True,
               help="Hold a parameter at a value, NAME=VALUE (repeatable), e.g. delta=2.")
 @click.option("--free", default=None,
               help="The parameters to fit, comma-separated [default: the law's usual set].")
 @click.option("--out", required=True, type=click.Path(file_okay=False),
-              help="Output directory: fit.json, fit.png, fit.csv.")
-def fit(loops, law, fixed, free, out) -> None:
+              help="Output directory: fit.json, fit.png, fit.csv (learned: learned.json, "
+                   "fit.json, fit.png).")
+def fit(loops, law, hidden, holdout, fixed, free, out) -> None:
     """Fit a friction law to measured force-displacement loops (CSV: t, x, F).
 
     Example: stickslip fit loops.csv --law lugre --out fit
     """
     from .identify import fit_file
+
+    if law == "learned":
+        from .learned import fit_learned_file
+
+        if fixed or free is not None:
+            raise ModelError("`--fix`/`--free` set the parameters of a parametric law; "
+                             "--law learned has none (use --hidden and --holdout).")
+        res = fit_learned_file(loops, out, hidden=hidden, holdout=holdout)
+        ho = res.held_out
+        click.echo(f"learned ({hidden} tanh units): fitted rms {res.train['rms_N']:.3g} N over "
+                   f"{res.n_train} slip samples; held out rms {ho.get('rms_N', float('nan')):.3g}"
+                   f" N, R² {ho.get('r2', float('nan')):.6f} over {res.n_held_out}; wrote "
+                   f"{out}/learned.json, fit.json, fit.png")
+        return
 
     fx = {}
     for name, value in fixed:

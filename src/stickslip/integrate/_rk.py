@@ -69,12 +69,23 @@ def _normal(Nr, n0, j, z):
 
 @njit(cache=True, inline="always")
 def _slip(fk, fs, sl, j, v):
-    """Element j's slip force magnitude (per unit normal force for a load-dependent one) at
-    relative velocity v: Coulomb's ``fk``, or Stribeck's ``fk + (fs - fk) exp(-|v/vs|^delta)``
-    (``sl``: rows ``vs`` -- 0 for Coulomb --, ``delta``, viscous coefficient)."""
+    """Element j's slip force (per unit normal force for a load-dependent one; without its
+    viscous term) at relative velocity v, signed: Coulomb's ``fk sign(v)``, Stribeck's
+    ``sign(v) (fk + (fs - fk) exp(-|v/vs|^delta))``, or a learned law's network (``sl``: the
+    slip-law table, `System._slip_table`)."""
+    H = int(sl[3, j])
+    if H > 0:  # F = s f_scale (w2 . tanh(wv |v| / v_scale + ws s + b1) + b2), s = sign(v)
+        s = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
+        x = abs(v) / sl[4, j]
+        acc = sl[6, j]
+        for k in range(H):
+            acc += sl[7 + 3 * H + k, j] * math.tanh(
+                sl[7 + k, j] * x + sl[7 + H + k, j] * s + sl[7 + 2 * H + k, j])
+        return s * sl[5, j] * acc
+    mag = fk[j]
     if sl[0, j] > 0.0:
-        return fk[j] + (fs[j] - fk[j]) * math.exp(-(abs(v) / sl[0, j]) ** sl[1, j])
-    return fk[j]
+        mag += (fs[j] - fk[j]) * math.exp(-(abs(v) / sl[0, j]) ** sl[1, j])
+    return mag if v > 0.0 else -mag
 
 
 @njit(cache=True, inline="always")
@@ -106,7 +117,7 @@ def rhs(t, y, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, sl, eom, eOm, eknots, ecoef
         for j in range(m):
             g = rv[n + j]
             if loaded:
-                F[j] = _slip(fk, fs, sl, j, g) * math.tanh(C * g)
+                F[j] = _slip(fk, fs, sl, j, g) * math.tanh(C * abs(g))
                 if ld[j] != 0:
                     F[j] *= _normal(Nr, n0, j, z)
                 F[j] += sl[2, j] * g
@@ -144,8 +155,6 @@ def rhs(t, y, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, sl, eom, eOm, eknots, ecoef
                 F[j] = 0.0
             elif loaded:
                 F[j] = _slip(fk, fs, sl, j, g)
-                if g < 0.0:
-                    F[j] = -F[j]
                 if ld[j] != 0:
                     F[j] *= _normal(Nr, n0, j, z)
                 F[j] += sl[2, j] * g

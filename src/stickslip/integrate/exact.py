@@ -45,11 +45,13 @@ def solve(system, excitation, treatment, s) -> RunOutput:
     (with ``record=False`` only the first and last rows); ``h`` is NaN throughout (the rows
     are not steps), ``is_event`` marks event rows.
     """
-    velocity_dependent = [nm for nm, vs, vi in zip(system.friction_names, system.v_stribeck,
-                                                   system.friction_viscous) if vs > 0 or vi > 0]
+    velocity_dependent = [nm for nm, vs, vi, ln in zip(
+        system.friction_names, system.v_stribeck, system.friction_viscous, system.learned)
+        if vs > 0 or vi > 0 or ln]
     if velocity_dependent:
         raise ModelError(
-            f"friction element {velocity_dependent[0]!r} has a Stribeck or viscous slip law, "
+            f"friction element {velocity_dependent[0]!r} has a Stribeck, viscous or learned "
+            "slip law, "
             "which Exact does not propagate yet (its slip modes are nonlinear): use Karnopp or "
             "Regularized, or a Coulomb element (v_stribeck=None, viscous=0).")
     prop = "numerical" if treatment.propagation == "numerical" else "expm"

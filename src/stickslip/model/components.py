@@ -170,6 +170,9 @@ class FrictionElement:
         + viscous v`` -- the breakaway force ``fs_max`` at creeping speed falling to the
         Coulomb level ``f_kinetic`` over ``v_stribeck`` (m/s), plus viscous friction
         (N s/m, default 0). Under `Regularized` and `Karnopp`.
+    slip_law : LearnedLaw, optional
+        A slip law learned from loops (`stickslip.learned`): ``Ff = law(v)`` while slipping,
+        stuck within ``fs_max`` (instead of the Coulomb or Stribeck law).
     """
 
     name: str
@@ -180,6 +183,7 @@ class FrictionElement:
     v_stribeck: float | None = None
     delta: float = 2.0
     viscous: float = 0.0
+    slip_law: object = None
 
     def __post_init__(self) -> None:
         _check_name("FrictionElement", self.name)
@@ -257,6 +261,8 @@ class LoadedFriction:
         A Stribeck slip law, as for `FrictionElement`: the coefficient falls from
         ``mu_static`` to ``mu_kinetic`` over ``v_stribeck`` (m/s), ``Ff = sign(v) N (mu_k +
         (mu_s - mu_k) exp(-|v / v_stribeck|^delta)) + viscous v``.
+    slip_law : LearnedLaw, optional
+        A learned slip law per unit normal force: ``Ff = N law(v)`` while slipping.
     """
 
     name: str
@@ -269,6 +275,7 @@ class LoadedFriction:
     v_stribeck: float | None = None
     delta: float = 2.0
     viscous: float = 0.0
+    slip_law: object = None
 
     def __post_init__(self) -> None:
         _check_name("LoadedFriction", self.name)
@@ -301,7 +308,16 @@ class LoadedFriction:
 
 
 def _check_slip_law(e) -> None:
-    """The Stribeck slip law's parameters of friction element ``e``, checked."""
+    """The slip law's parameters of friction element ``e`` (Stribeck, or learned), checked."""
+    if e.slip_law is not None:
+        from ..learned import LearnedLaw
+
+        if not isinstance(e.slip_law, LearnedLaw):
+            raise ModelError(f"`slip_law` of {e.name!r} must be a stickslip.learned.LearnedLaw "
+                             f"(e.g. from fit_learned), got {type(e.slip_law).__name__}.")
+        if e.v_stribeck is not None or e.viscous != 0.0:
+            raise ModelError(f"{e.name!r}: a learned `slip_law` replaces the Stribeck law; "
+                             "leave `v_stribeck` None and `viscous` 0.")
     if e.v_stribeck is not None:
         object.__setattr__(e, "v_stribeck", check_positive(
             "v_stribeck", e.v_stribeck, f"the Stribeck velocity of {e.name!r} in m/s"))

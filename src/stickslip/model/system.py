@@ -63,9 +63,9 @@ class System:
         Every friction element's limits as ``mu * max(0, N)`` with the normal force
         ``N = normal0 + normal_rows . [q, v, u, u']`` (m,), (m, 2n + 2r), (m,): for a constant
         element ``mu`` are its forces and ``N = 1``; ``loaded`` (bool, m) marks the others.
-    v_stribeck, stribeck_delta, friction_viscous : ndarray (m,)
+    v_stribeck, stribeck_delta, friction_viscous, learned : ndarray (m,)
         The slip laws: Stribeck velocity (m/s; 0 for Coulomb), exponent, viscous coefficient
-        (N s/m).
+        (N s/m), and whether the element has a learned slip law.
     G : ndarray (m, m)
         Delassus matrix ``Wf^T M^-1 Wf`` of the friction elements.
 
@@ -105,6 +105,7 @@ class System:
     v_stribeck: np.ndarray = field(init=False, repr=False)
     stribeck_delta: np.ndarray = field(init=False, repr=False)
     friction_viscous: np.ndarray = field(init=False, repr=False)
+    learned: np.ndarray = field(init=False, repr=False)
     G: np.ndarray = field(init=False, repr=False)
     _kernel: Any = field(init=False, repr=False, compare=False, default=None)
     _omega: Any = field(init=False, repr=False, compare=False, default=None)
@@ -222,7 +223,8 @@ class System:
         slip = dict(  # the Stribeck slip laws (v_stribeck 0: Coulomb)
             v_stribeck=np.array([e.v_stribeck or 0.0 for e in fr_el], float),
             stribeck_delta=np.array([e.delta for e in fr_el], float),
-            friction_viscous=np.array([e.viscous for e in fr_el], float))
+            friction_viscous=np.array([e.viscous for e in fr_el], float),
+            learned=np.array([e.slip_law is not None for e in fr_el], bool))
 
         set_("dof_names", tuple(dof))
         set_("dof_descriptions", tuple(ddesc))
@@ -335,6 +337,22 @@ class System:
             object.__setattr__(self, "_kernel", self._build_kernel_model())
         return self._kernel
 
+    def _slip_table(self) -> np.ndarray:
+        """The kernels' slip-law table, one column per friction element: rows ``v_stribeck``
+        (0: Coulomb), ``delta``, ``viscous``, then a learned law's hidden units (0: none), input
+        and output scales, output bias and weights (`stickslip.learned.LearnedLaw.table_column`)."""
+        from ..learned import TABLE_HEAD
+
+        fr_el = [e for e in self.elements if isinstance(e, Friction)]
+        H = max([e.slip_law.hidden for e in fr_el if e.slip_law is not None], default=0)
+        rows = TABLE_HEAD + 4 * H
+        tab = np.zeros((rows, len(fr_el)))
+        for j, e in enumerate(fr_el):
+            if e.slip_law is not None:
+                tab[:, j] = e.slip_law.table_column(rows)
+            tab[0, j], tab[1, j], tab[2, j] = e.v_stribeck or 0.0, e.delta, e.viscous
+        return tab
+
     def _build_kernel_model(self):
         from ..integrate.contracts import KernelModel
 
@@ -378,8 +396,7 @@ class System:
         return KernelModel(L=c(L), Wm=c(self.Minv @ fr.W), G=c(self.G), fs=c(self.mu_static),
                            fk=c(self.mu_kinetic), Nr=c(Nr), n0=c(self.normal0),
                            ld=np.array(self.loaded, np.int8), cd=c(dp.coef),
-                           sl=c(np.vstack([self.v_stribeck, self.stribeck_delta,
-                                           self.friction_viscous]).reshape(3, m)),
+                           sl=c(self._slip_table()),
                            n=n, m=m, r=r, p=p, md=int(dp.coef.size))
 
 

@@ -254,6 +254,86 @@ class Result:
         with atomic_write(path) as tmp:
             df.to_csv(tmp, index=False, float_format="%.17g", na_rep="")
 
+    def to_xarray(self):
+        """The run as an `xarray.Dataset`: dimension ``t`` (s) with named coordinates ``dof``
+        (the system's DOF names), ``element`` (friction elements) and ``input`` (track
+        channels); variables ``q``, ``v``, ``a`` (units per DOF in ``attrs["units"]``: m and
+        rad for pitch), ``u``, ``du``, ``vrel``, ``Ff``, ``mode``, ``h``, ``is_event``, the
+        works ``work_track``/``work_friction``/``work_viscous`` (J, recorded runs) and
+        ``friction_state`` (dynamic models); the treatment, its parameters, the solver's
+        counters and settings in the dataset's attributes."""
+        import json
+
+        import xarray as xr
+
+        sy = self.system
+        dof_units = ["rad" if "pitch angle" in d else "m" for d in sy.dof_descriptions]
+        per_dof = ", ".join(f"{n}: {u}" for n, u in zip(sy.dof_names, dof_units))
+        units = {"q": per_dof, "v": per_dof.replace(": m", ": m/s").replace(": rad", ": rad/s"),
+                 "a": per_dof.replace(": m", ": m/s^2").replace(": rad", ": rad/s^2")}
+
+        def var(dims, data, unit, long_name):
+            return xr.Variable(dims, np.asarray(data), {"units": unit, "long_name": long_name})
+
+        data = {
+            "q": var(("t", "dof"), self.q, units["q"], "generalized displacement"),
+            "v": var(("t", "dof"), self.v, units["v"], "generalized velocity"),
+            "a": var(("t", "dof"), self.a, units["a"], "generalized acceleration"),
+            "u": var(("t", "input"), self.u, "m", "track input displacement"),
+            "du": var(("t", "input"), self.du, "m/s", "track input velocity"),
+            "vrel": var(("t", "element"), self.vrel, "m/s", "relative velocity of the element"),
+            "Ff": var(("t", "element"), self.Ff, "N", "friction force (sign of vrel in slip)"),
+            "mode": var(("t", "element"), self.mode, "1", "0 stick, +1/-1 slip"),
+            "h": var(("t",), self.h, "s", "step ending at the row (NaN: not a step)"),
+            "is_event": var(("t",), self.is_event, "1", "row recorded at an event (Exact)"),
+        }
+        if self.recorded:
+            w = self.work
+            for k, nm in enumerate(("track", "friction", "viscous")):
+                data[f"work_{nm}"] = var(("t",), w[:, k], "J", f"cumulative {nm} work")
+        if self.friction_state is not None:
+            unit = "m" if self.treatment.name == "lugre" else "N"
+            data["friction_state"] = var(("t", "element"), self.friction_state, unit,
+                                         "dynamic model's internal state")
+        attrs = {"treatment": self.treatment.name,
+                 "treatment_parameters": json.dumps(treatment_values(self.treatment)),
+                 "status": self.stats.status, "integrator": self.stats.integrator,
+                 "n_steps": self.stats.n_steps, "n_rejected": self.stats.n_rejected,
+                 "nfev": self.stats.nfev, "n_events": self.stats.n_events,
+                 "wall_time_s": self.stats.wall_time_s,
+                 "settings": json.dumps({k: v for k, v in self.settings.items()},
+                                        default=str)}
+        coords = {"t": ("t", self.t, {"units": "s"}), "dof": list(sy.dof_names),
+                  "element": list(sy.friction_names), "input": list(sy.input_names),
+                  "dof_description": ("dof", list(sy.dof_descriptions))}
+        return xr.Dataset(data, coords=coords, attrs=attrs)
+
+    def _repr_html_(self) -> str:
+        """A summary for Jupyter: status and cost, stick fractions, largest values, the
+        energy balance."""
+        from html import escape
+
+        st = self.stats
+        sy = self.system
+        rows = [("treatment", self.treatment.describe()), ("status", st.status),
+                ("time span", f"{self.t[0]:g} – {self.t[-1]:g} s, {self.t.size} rows"),
+                ("cost", f"{st.wall_time_s * 1e3:.3g} ms compiled solve; {st.n_steps} steps, "
+                         f"{st.nfev} RHS evaluations, {st.n_events} events")]
+        if self.recorded:
+            sf = self.stick_fraction()
+            rows.append(("stuck", ", ".join(f"{n} {f:.1%}" for n, f in
+                                            zip(sy.friction_names, sf))))
+            rows.append(("max |q|", ", ".join(f"{n} {v:.4g}" for n, v in
+                                              zip(sy.dof_names, np.abs(self.q).max(axis=0)))))
+            rows.append(("max |Ff| (N)", ", ".join(
+                f"{n} {v:.4g}" for n, v in zip(sy.friction_names, np.abs(self.Ff).max(axis=0)))))
+            eb = self.energy_balance()
+            rows.append(("energy balance", f"relative residual {eb['relative']:.1e}"))
+        body = "".join(f"<tr><th style='text-align:left'>{escape(k)}</th>"
+                       f"<td style='text-align:left'>{escape(str(v))}</td></tr>"
+                       for k, v in rows)
+        return f"<table><caption>stickslip Result</caption>{body}</table>"
+
     def max_abs(self) -> dict[str, float]:
         """Largest ``|y_i|`` per DOF and ``|Ff_j|`` per friction element
         (`stickslip.metrics.max_abs` as a dict keyed by DOF names and ``Ff1, Ff2, ...``)."""

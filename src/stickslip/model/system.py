@@ -250,6 +250,28 @@ class System:
             for a in (fam.W, fam.Beta, fam.coef):
                 a.setflags(write=False)
 
+    def _repr_html_(self) -> str:
+        """A summary for Jupyter: DOFs, elements, inputs and natural frequencies."""
+        from html import escape
+
+        rows = [("DOFs", ", ".join(f"{n} ({d})" for n, d in zip(self.dof_names,
+                                                              self.dof_descriptions))),
+                ("elements", "; ".join(f"{n}: {d}" for n, d in
+                                       self.element_descriptions.items())),
+                ("inputs", ", ".join(f"{n} (delay {d:g} s)" for n, d in
+                                     zip(self.input_names, self.input_delays)))]
+        for label, locked in (("friction elements free", ()), ("all locked", "all")):
+            try:
+                f = self.modes(locked=locked).frequency_hz
+            except Exception:  # noqa: BLE001  (a summary must not fail on a degenerate model)
+                continue
+            rows.append((f"natural frequencies, {label} (Hz)",
+                         ", ".join(f"{x:.3g}" for x in f) or "none (no free DOF)"))
+        body = "".join(f"<tr><th style='text-align:left'>{escape(k)}</th>"
+                       f"<td style='text-align:left'>{escape(str(v))}</td></tr>"
+                       for k, v in rows)
+        return f"<table><caption>stickslip System</caption>{body}</table>"
+
     # -- sizes ------------------------------------------------------------------------------
     @property
     def n_dof(self) -> int:

@@ -84,11 +84,22 @@ _VEHICLE_OPTIONS = [
     click.option("--param", "vparams", type=_Setting(), multiple=True,
                  help="A --vehicle preset parameter, NAME=VALUE (repeatable), e.g. "
                       "primary=friction or load=empty."),
+    click.option("--system", "system_file", default=None, metavar="FILE",
+                 type=click.Path(dir_okay=False),
+                 help="A TOML model file (System.to_file writes one) instead of the seed's "
+                      "model or a --vehicle."),
 ]
 
 
-def _vehicle(vehicle, speed, vparams):
-    """The --vehicle preset's System (None: the seed's model)."""
+def _vehicle(vehicle, speed, vparams, system_file=None):
+    """The --vehicle preset's or the --system file's System (None: the seed's model)."""
+    if system_file is not None:
+        if vehicle is not None or speed is not None or vparams:
+            raise ModelError("`--system FILE` gives the whole model: drop --vehicle, --speed "
+                             "and --param (edit the file instead).")
+        from .model.system import System
+
+        return System.from_file(system_file)
     if vehicle is None:
         if speed is not None or vparams:
             raise ModelError("`--speed` and `--param` set a --vehicle preset: give --vehicle "
@@ -133,8 +144,8 @@ def cli() -> None:
               help="Optional JSON summary (counters, stick fractions, maxima, energy balance).")
 @click.pass_context
 def simulate(ctx, treatment, amplitude, omega, t_end, rtol, atol, eta, C, integrator, dt_out,
-             max_steps, m1, m2, k1, k2, fs_max1, fs_max2, vehicle, speed, vparams, out,
-             summary) -> None:
+             max_steps, m1, m2, k1, k2, fs_max1, fs_max2, vehicle, speed, vparams, system_file,
+             out, summary) -> None:
     """Simulate the seed's 2-DOF bogie + carbody (or a --vehicle) on a sinusoidal track.
 
     Example: stickslip simulate --treatment karnopp --amplitude 0.02 --omega 5 --t-end 10
@@ -174,15 +185,16 @@ def simulate(ctx, treatment, amplitude, omega, t_end, rtol, atol, eta, C, integr
                 ctx.get_parameter_source(flag) != click.core.ParameterSource.DEFAULT:
             raise ModelError(f"`{_flag(flag)}` is a parameter of --treatment {owner}; "
                              f"--treatment {treatment} does not use it.")
-    system = _vehicle(vehicle, speed, vparams)
+    system = _vehicle(vehicle, speed, vparams, system_file)
     if system is None:
         system = seed_2dof(m1=m1, m2=m2, k1=k1, k2=k2, fs_max1=fs_max1, fs_max2=fs_max2)
     else:
         seed_flags = [_flag(n) for n in ("m1", "m2", "k1", "k2", "fs_max1", "fs_max2")
                       if ctx.get_parameter_source(n) != click.core.ParameterSource.DEFAULT]
         if seed_flags:
-            raise ModelError(f"`{seed_flags[0]}` sets the seed's 2-DOF model, not --vehicle "
-                             f"{vehicle}: set the preset's parameters with --param NAME=VALUE.")
+            other = f"--system {system_file}" if system_file else f"--vehicle {vehicle}"
+            raise ModelError(f"`{seed_flags[0]}` sets the seed's 2-DOF model, not {other}: "
+                             "set the model's parameters there.")
     tr = make_treatment(treatment, {"C": C, "eta": eta, "dt_out": dt_out})
     try:
         res = run(system, Harmonic(amplitude, omega), tr, t_span=t_end, rtol=rtol, atol=atol,
@@ -434,7 +446,7 @@ def _sweep_line(ds, out) -> str:
               default="text", show_default=True, help="Output format on stdout.")
 @_with(_VEHICLE_OPTIONS)
 def compare(amplitude, omega, t_end, treatments, eta, C, rtol, atol, integrator, rtol_factor,
-            repeat, fmt, vehicle, speed, vparams) -> None:
+            repeat, fmt, vehicle, speed, vparams, system_file) -> None:
     """Score the seed's treatments (and Exact) on one case by its §3.4 criteria.
 
     Example: stickslip compare --amplitude 0.02 --omega 5 --t-end 10
@@ -447,7 +459,7 @@ def compare(amplitude, omega, t_end, treatments, eta, C, rtol, atol, integrator,
                  counts=[("--repeat", repeat)], finite=[("--amplitude", [amplitude])])
     res = run(amplitude, omega, t_end=t_end, treatments=treatments, eta=eta, C=C, rtol=rtol,
               atol=atol, integrator=integrator, rtol_factor=rtol_factor, repeat=repeat,
-              system=_vehicle(vehicle, speed, vparams))
+              system=_vehicle(vehicle, speed, vparams, system_file))
     click.echo({"text": res.to_text, "markdown": res.to_markdown,
                 "json": lambda: json.dumps(res.to_dict(), indent=2)}[fmt]())
 

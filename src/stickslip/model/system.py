@@ -250,6 +250,19 @@ class System:
             for a in (fam.W, fam.Beta, fam.coef):
                 a.setflags(write=False)
 
+    @classmethod
+    def from_file(cls, path) -> System:
+        """Read a TOML model file (`stickslip.model.files`; errors name the file and key)."""
+        from .files import read_system
+
+        return read_system(path)
+
+    def to_file(self, path) -> None:
+        """Write this structure as a TOML model file that `from_file` reads back exactly."""
+        from .files import write_system
+
+        write_system(self, path)
+
     def _repr_html_(self) -> str:
         """A summary for Jupyter: DOFs, elements, inputs and natural frequencies."""
         from html import escape

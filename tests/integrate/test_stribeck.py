@@ -99,8 +99,83 @@ def test_bad_slip_law_and_exact_refuses():
         FrictionElement("f", BodyPoint("m"), TrackPoint(), FS, FK, v_stribeck=0.0)
     with pytest.raises(ModelError, match="viscous"):
         FrictionElement("f", BodyPoint("m"), TrackPoint(), FS, FK, viscous=-1.0)
-    with pytest.raises(ModelError, match="Exact does not propagate"):
-        simulate(_system(v_stribeck=VS), EXC, Exact(), t_span=0.1)
+    with pytest.raises(ModelError, match="nonlinear"):
+        simulate(_system(v_stribeck=VS), EXC, Exact(propagation="expm"), t_span=0.1)
+
+
+def _reference_exact(T):
+    """An independent event-driven solution: scipy DOP853 in each phase, terminal events.
+    Slip (s = +-1): M x'' = -K (x - u) - s g(|v|) - S2 v until v = 0; stick: x moves with the
+    track while the force that holds it, -K (x - u) - M u'', stays within FS."""
+    A, w = 0.01, 12.0
+    u = lambda t: A * math.sin(w * t)  # noqa: E731
+    du = lambda t: A * w * math.cos(w * t)  # noqa: E731
+    ddu = lambda t: -A * w * w * math.sin(w * t)  # noqa: E731
+    need = lambda t, x: -K * (x - u(t)) - M * ddu(t)  # noqa: E731  (the stick force)
+    t, x, v, s = 0.0, 0.0, 0.0, -1  # from rest on a moving track: slipping backwards
+    pieces = []
+    while t < T:
+        if s != 0:
+            def f(tt, y, s=s):
+                vr = y[1] - du(tt)
+                return [y[1], (-K * (y[0] - u(tt)) - s * (
+                    FK + (FS - FK) * math.exp(-(abs(vr) / VS) ** DL)) - S2 * vr) / M]
+
+            def rest(tt, y, s=s):
+                return s * (y[1] - du(tt))
+
+            rest.terminal, rest.direction = True, -1
+            sol = solve_ivp(f, (t, T), [x, v], method="DOP853", rtol=1e-12, atol=1e-15,
+                            events=rest, dense_output=True)
+            pieces.append((t, sol.t[-1], lambda tt, sol=sol: sol.sol(tt)[0]))
+            t, (x, v) = sol.t[-1], sol.y[:, -1]
+            if sol.status != 1:
+                break
+            F = need(t, x)
+            s = 0 if abs(F) <= FS else (1 if F > 0 else -1)
+            v = du(t) if s == 0 else v
+        else:
+            x0, u0 = x, u(t)
+
+            def limit(tt, y, x0=x0, u0=u0):
+                return FS - abs(need(tt, x0 + u(tt) - u0))
+
+            limit.terminal, limit.direction = True, -1
+            sol = solve_ivp(lambda tt, y: [0.0], (t, T), [0.0], method="DOP853", rtol=1e-12,
+                            atol=1e-15, events=limit, max_step=1e-3)
+            te = sol.t[-1]
+            pieces.append((t, te, lambda tt, x0=x0, u0=u0: x0 + u(tt) - u0))
+            t = te
+            if sol.status != 1:
+                break
+            x, v = x0 + u(t) - u0, du(t)
+            s = 1 if need(t, x) > 0 else -1
+    return pieces
+
+
+def test_exact_stribeck_against_an_event_driven_scipy_reference():
+    T = 1.5
+    res = simulate(_system(v_stribeck=VS, delta=DL, viscous=S2), EXC, Exact(), t_span=T,
+                   rtol=1e-12, atol=1e-15)
+    assert res.settings["propagation"] == "numerical" and res.stats.n_events >= 4
+    pieces = _reference_exact(T)
+    g = ~res.is_event
+    ref = np.array([next(fn(tt) for a, b, fn in pieces if a <= tt <= b) for tt in res.t[g]])
+    assert np.abs(res.q[g, 0] - ref).max() <= 1e-8
+    # true stick (vrel exactly 0 on stuck rows), the law while slipping, the static limit
+    st = res.mode[:, 0] == 0
+    assert st.any() and np.all(res.vrel[st, 0] == 0.0)
+    sl = ~st & ~res.is_event
+    np.testing.assert_allclose(res.Ff[sl, 0], _slip(res.vrel[sl, 0]), rtol=1e-9, atol=1e-6)
+    # a slipping event row at rest (a reversal or breakaway) carries the static force
+    at0 = ~st & res.is_event & (np.abs(res.vrel[:, 0]) < 1e-12)
+    assert at0.any() and np.allclose(np.abs(res.Ff[at0, 0]), FS)
+    assert np.all(np.abs(res.Ff[st, 0]) <= FS * (1 + 1e-9))  # stuck: within the limit
+    assert abs(res.energy_balance()["relative"]) < 1e-4  # (the trapezoid over 1 ms rows)
+    # and Karnopp converges to it
+    ka = simulate(_system(v_stribeck=VS, delta=DL, viscous=S2), EXC, Karnopp(1e-7),
+                  t_span=T, rtol=1e-10, atol=1e-13)
+    assert np.abs(np.interp(res.t[g], ka.t, ka.q[:, 0]) - res.q[g, 0]).max() < 1e-5
 
 
 # ------------------------------------------------------------------------------------------

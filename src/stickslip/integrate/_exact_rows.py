@@ -44,7 +44,7 @@ def exact_rows(em, ki, ts, ys, modes):
     prev = np.zeros(max(m, 1), np.int8)
     slot = -1
     for row in range(N):
-        fill_z(ts[row], ys[row], n2, ki, z)
+        fill_z(ts[row], ys[row], n2, ki, z, em)
         same = slot >= 0
         for j in range(m):
             mode[j] = modes[row, j]
@@ -182,7 +182,7 @@ def exact_works(em, ki, ci, ts, ys, modes, t_span, gl_x, gl_w):
                     for k in range(nsw):
                         v += cc.Pi[slot, i, k] * sn[k]
                     yq[i] = v
-                fill_z(tq, yq, n2, ki, z)
+                fill_z(tq, yq, n2, ki, z, em)
                 _powers(em, z, slot, mc.F, mode, pw)
                 for c_ in range(3):
                     works[row + 1, c_] += 0.5 * h * gl_w[q] * pw[c_]
@@ -193,4 +193,37 @@ def exact_works(em, ki, ci, ts, ys, modes, t_span, gl_x, gl_w):
             CD.set_harmonics(ci.om, t, sv)
             if R > 0:
                 CD.poly_state(ci.R, ci.bk, ci.coef, t, x, n2, False)
+    return works
+
+
+@njit(cache=True)
+def row_works(em, ki, ts, ys, modes):
+    """Cumulative works (N, 3) in J by the trapezoid rule over the rows: for nonlinear slip
+    modes (Stribeck, viscous), which the exact integrals of `exact_works` cannot follow
+    (second order in the output interval)."""
+    n = em.n
+    m = em.m
+    nz = em.nz
+    n2 = 2 * n
+    N = ts.size
+    mc = new_mode_cache(n, m, nz, SLOTS)
+    z = np.zeros(nz)
+    pw = np.zeros(3)
+    prev = np.zeros(3)
+    works = np.zeros((N, 3))
+    mode = np.zeros(max(m, 1), np.int8)
+    for row in range(N):
+        for j in range(m):
+            mode[j] = modes[row, j]
+        slot, found = find_slot(mode, m, mc)
+        if not found:
+            build_mode(mode, em, slot, mc)
+        fill_z(ts[row], ys[row], n2, ki, z, em)
+        _powers(em, z, slot, mc.F, mode, pw)
+        if row > 0:
+            h = ts[row] - ts[row - 1]
+            for c_ in range(3):
+                works[row, c_] = works[row - 1, c_] + 0.5 * h * (prev[c_] + pw[c_])
+        for c_ in range(3):
+            prev[c_] = pw[c_]
     return works

@@ -19,6 +19,7 @@ the full mode vector compared, least recently used slot evicted).
 
 from __future__ import annotations
 
+import math
 from collections import namedtuple
 
 import numpy as np
@@ -95,12 +96,38 @@ def new_mode_cache(n, m, nz, slots):
 
 
 @njit(cache=True, inline="always")
-def fill_z(t, y, n2, ki, z):
-    """``z = [y, u, u', u'', 1]`` at time t."""
+def fill_z(t, y, n2, ki, z, em):
+    """``z = [y, u, u', u'', (E), 1]`` at time t (E: `slip_columns`)."""
     for i in range(n2):
         z[i] = y[i]
     input_eval(ki.om, ki.Om, ki.knots, ki.coef, ki.delays, t, z, n2)
     z[z.size - 1] = 1.0
+    slip_columns(em, z)
+
+
+@njit(cache=True, inline="always")
+def slip_columns(em, z):
+    """With Stribeck or viscous slip laws (``em.vd``): each element's slip-force excess over
+    its Coulomb level, ``E_j = (mu_s - mu_k) exp(-|v_j / vs_j|^delta_j) N_j + viscous_j |v_j|``,
+    into its column of z (``Lk`` adds it to the kinetic force, so a slipping element's force is
+    ``s_j (mu_k N_j + E_j)``, which is ``mu_s N_j`` at rest; ``em.sl``: rows vs, delta,
+    viscous, mu_s, mu_k)."""
+    if em.vd == 0:
+        return
+    m = em.m
+    nz = z.size
+    e0 = nz - 1 - m
+    for j in range(m):
+        v = 0.0
+        N = em.Nz[j, nz - 1]
+        for k in range(e0):
+            v += em.Gz[j, k] * z[k]
+            N += em.Nz[j, k] * z[k]
+        e = em.sl[2, j] * abs(v)
+        if em.sl[0, j] > 0.0:
+            e += (em.sl[3, j] - em.sl[4, j]) * math.exp(-(abs(v) / em.sl[0, j]) ** em.sl[1, j]
+                                                          ) * max(N, 0.0)
+        z[e0 + j] = e
 
 
 @njit(cache=True, inline="always")

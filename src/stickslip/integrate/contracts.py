@@ -55,7 +55,8 @@ Rows = namedtuple("Rows", ["u", "du", "acc", "vrel", "Ff"])
 #: Delassus matrix ``G`` and the weights ``wgt`` (nominal static limits) that share a redundant
 #: lock's force
 ExactModel = namedtuple("ExactModel", ["A0", "Gz", "C0", "Ls", "Lk", "Nz", "load", "Vf", "Tf",
-                                       "Tv", "Dv", "cd", "Wm", "G", "wgt", "n", "m", "r", "nz"])
+                                       "Tv", "Dv", "cd", "Wm", "G", "wgt", "sl", "vd", "n", "m",
+                                       "r", "nz"])
 
 #: the input as the closed-form propagator sees it: ``om``, ``Om`` as in `KernelInput`, the
 #: polynomial part (``knots``, ``coef`` as in `KernelInput`; ``bk`` (R, K+1) the knot times

@@ -45,16 +45,19 @@ def solve(system, excitation, treatment, s) -> RunOutput:
     (with ``record=False`` only the first and last rows); ``h`` is NaN throughout (the rows
     are not steps), ``is_event`` marks event rows.
     """
-    velocity_dependent = [nm for nm, vs, vi, ln in zip(
-        system.friction_names, system.v_stribeck, system.friction_viscous, system.learned)
-        if vs > 0 or vi > 0 or ln]
-    if velocity_dependent:
+    if system.learned.any():
         raise ModelError(
-            f"friction element {velocity_dependent[0]!r} has a Stribeck, viscous or learned "
-            "slip law, "
-            "which Exact does not propagate yet (its slip modes are nonlinear): use Karnopp or "
-            "Regularized, or a Coulomb element (v_stribeck=None, viscous=0).")
-    prop = "numerical" if treatment.propagation == "numerical" else "expm"
+            f"friction element {system.friction_names[int(np.argmax(system.learned))]!r} has a "
+            "learned slip law, which Exact does not propagate: use Karnopp or Regularized.")
+    nonlinear = _velocity_dependent(system)
+    if nonlinear and treatment.propagation == "expm":
+        raise ModelError(
+            f"friction element {nonlinear[0]!r} has a Stribeck or viscous slip law: its slip "
+            "modes are nonlinear, without a closed form; use Exact() or "
+            "Exact(propagation='numerical').")
+    # a nonlinear slip mode is propagated numerically (DOP853, root finding on its dense
+    # output); stick stays set-valued and the events exact to the integrator's tolerance
+    prop = "numerical" if treatment.propagation == "numerical" or nonlinear else "expm"
     em = exact_model(system)
     ki = kernel_input(excitation, system.input_delays)
     ci = closed_input(ki, system.n_inputs)
@@ -84,6 +87,8 @@ def solve(system, excitation, treatment, s) -> RunOutput:
     counters.update(zip(EXACT_DIAG, (float(d) for d in run.diag)))
 
     def works():  # on first access of Result.work (exact integrals over every row interval)
+        if em.vd:  # nonlinear slip modes: the trapezoid over the rows
+            return ER.row_works(em, ki, run.ts, run.ys, run.modes)
         gx, gw = np.polynomial.legendre.leggauss(12)
         return ER.exact_works(em, ki, ci, run.ts, run.ys, run.modes, s.t1 - s.t0, gx, gw)
 
@@ -124,9 +129,13 @@ def exact_model(system) -> ExactModel:
     """The `ExactModel` of a System: its kernel rows with a constant column appended."""
     km = system.kernel_model()
     n, m, r, p, md = km.n, km.m, km.r, km.p, km.md
-    nz = 2 * n + 3 * r + 1
+    # a Stribeck or viscous slip law: z gains one column per element, E_j, its slip force's
+    # excess over the Coulomb level (`_modes.slip_columns`), before the constant
+    vd = int(bool(_velocity_dependent(system)))
+    base_z = 2 * n + 3 * r
+    nz = base_z + (m if vd else 0) + 1
     L = np.zeros((km.L.shape[0], nz))
-    L[:, :nz - 1] = km.L
+    L[:, :base_z] = km.L
     rows = lambda a, b: np.ascontiguousarray(L[a:b])  # noqa: E731
     const = lambda v: np.ascontiguousarray(  # noqa: E731
         np.column_stack([np.zeros((m, nz - 1)), np.asarray(v, float).reshape(m, 1)]))
@@ -134,15 +143,25 @@ def exact_model(system) -> ExactModel:
     c = lambda a: np.array(a, dtype=float, order="C")  # noqa: E731
     # the normal force N = n0 + Nr . z (1 for a constant element) and the limits mu N
     Nz = const(km.n0)
-    Nz[:, :nz - 1] = km.Nr
+    Nz[:, :base_z] = km.Nr
+    Lk = km.fk[:, None] * Nz
+    if vd:
+        Lk[:, base_z:base_z + m] += np.eye(m)  # the slipping force fk N + E
+    sl = np.vstack([km.sl[:3], km.fs[None, :], km.fk[None, :]]).reshape(5, m)
     # dependent elements share their force in proportion to their limits at equilibrium
     wgt = np.maximum(system.fs_max, 1e-12 * max(float(system.fs_max.max(initial=0.0)), 1e-300))
     return ExactModel(
         A0=rows(0, n), Gz=rows(n, n + m), C0=rows(n + m, n + 2 * m), Ls=c(km.fs[:, None] * Nz),
-        Lk=c(km.fk[:, None] * Nz), Nz=Nz, load=np.array(km.ld, np.int8),
+        Lk=c(Lk), Nz=Nz, load=np.array(km.ld, np.int8),
         Vf=rows(n + 2 * m, n + 3 * m), Tf=rows(base, base + p), Tv=rows(base + p, base + 2 * p),
         Dv=rows(base + 2 * p, base + 2 * p + md), cd=c(km.cd), Wm=c(km.Wm), G=c(km.G),
-        wgt=c(wgt), n=n, m=m, r=r, nz=nz)
+        wgt=c(wgt), sl=c(sl), vd=vd, n=n, m=m, r=r, nz=nz)
+
+
+def _velocity_dependent(system) -> list[str]:
+    """The friction elements whose slip force depends on their velocity (Stribeck, viscous)."""
+    return [nm for nm, vs, vi in zip(system.friction_names, system.v_stribeck,
+                                     system.friction_viscous) if vs > 0 or vi > 0]
 
 
 def closed_input(ki, r) -> ClosedInput:

@@ -169,7 +169,8 @@ class FrictionElement:
         ``Ff = sign(v) (f_kinetic + (fs_max - f_kinetic) exp(-|v / v_stribeck|^delta))
         + viscous v`` -- the breakaway force ``fs_max`` at creeping speed falling to the
         Coulomb level ``f_kinetic`` over ``v_stribeck`` (m/s), plus viscous friction
-        (N s/m, default 0). Under `Regularized` and `Karnopp`.
+        (N s/m, default 0). Under every treatment (`Exact` propagates such slip modes
+        numerically).
     slip_law : LearnedLaw, optional
         A slip law learned from loops (`stickslip.learned`): ``Ff = law(v)`` while slipping,
         stuck within ``fs_max`` (instead of the Coulomb or Stribeck law).

@@ -261,7 +261,7 @@ def _rk_solve(km, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
     (``select_initial_step``, Hairer-Norsett-Wanner II.4), same factor rules (SAFETY 0.9,
     MIN_FACTOR 0.2, MAX_FACTOR 10, no growth right after a rejection), same minimum step
     (``10 * spacing(t)``). ``first_step <= 0`` selects the initial step automatically.
-    ``atol`` holds one absolute tolerance per state component (2n,).
+    ``atol`` holds one absolute tolerance per state component (``y0.size``).
 
     Returns an `RKRun`: accepted times (N,), states (N, 2n), counters and a status code
     (``stickslip.codes``). The step sizes are not stored:

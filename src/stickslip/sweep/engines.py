@@ -14,6 +14,7 @@ import os
 import signal
 import sys
 import threading
+import time
 from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
@@ -223,22 +224,69 @@ def _execute_dask(engine: Dask, factories, batches) -> Iterator[list]:
     elif engine.address is not None:
         client, own = Client(engine.address), True
     else:
+        # (CRITICAL: a cluster shut down by a stop logs its workers' lost heartbeats as
+        # errors; a task's own failure still reaches us through its future)
         cluster = LocalCluster(n_workers=engine.n_workers or os.cpu_count() or 1,
                                threads_per_worker=1, processes=engine.processes,
-                               dashboard_address=None, silence_logs=logging.ERROR)
+                               dashboard_address=None, silence_logs=logging.CRITICAL)
         client, own = Client(cluster), True
     try:
         n = len(batches)
         futures = client.map(run_batch, [factories[0]] * n, [factories[1]] * n, batches,
                              pure=False)
-        for fut in as_completed(futures):
-            yield fut.result()
-            fut.release()
+        with _signals_deferred() as received:
+            ac = as_completed(futures)
+            while not ac.is_empty():
+                if received:
+                    received.pop()()  # the signal's usual effect, here, between results
+                batch = ac.next_batch(block=False)
+                if not batch:
+                    time.sleep(0.02)
+                    continue
+                for fut in batch:
+                    yield fut.result()
+                    fut.release()
     finally:
         if own:
             client.close()
         if cluster is not None:
             cluster.close()
+
+
+@contextlib.contextmanager
+def _signals_deferred():
+    """SIGINT and SIGTERM while waiting on a Dask cluster: noted by the handler and acted on
+    between results (a KeyboardInterrupt raised inside distributed's event-loop callbacks
+    left tornado tracebacks on stderr). Yields the list the caller pops the pending action
+    from: raise KeyboardInterrupt for SIGINT, the previous handler for SIGTERM."""
+    received: list = []
+    if threading.current_thread() is not threading.main_thread():
+        yield received
+        return
+    previous = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)
+                if signal.getsignal(sig) not in (signal.SIG_IGN, None)}
+
+    def later(signum, frame):
+        prev = previous[signum]
+
+        def act():
+            if prev is signal.default_int_handler:
+                raise KeyboardInterrupt
+            if callable(prev):
+                prev(signum, frame)  # e.g. the CLI's: it raises, and every finally runs
+                return
+            signal.signal(signum, signal.SIG_DFL)  # the default action, now
+            os.kill(os.getpid(), signum)
+
+        received.append(act)
+
+    for sig in previous:
+        signal.signal(sig, later)
+    try:
+        yield received
+    finally:
+        for sig, h in previous.items():
+            signal.signal(sig, h)
 
 
 

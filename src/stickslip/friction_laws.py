@@ -59,17 +59,13 @@ def _stribeck_g(v, fc, fs, vs, delta):
 
 
 class _Law:
-    """What the laws share: parameters by name, a compact repr, a dict."""
+    """What the laws share: their parameters as a dict."""
 
     __slots__ = ()
 
     def to_dict(self) -> dict:
         return {"law": type(self).__name__.lower(),
                 **{f.name: getattr(self, f.name) for f in fields(self)}}
-
-    def replace(self, **changes):
-        return type(self)(**{**{f.name: getattr(self, f.name) for f in fields(self)},
-                             **changes})
 
 
 @dataclass(frozen=True, slots=True)

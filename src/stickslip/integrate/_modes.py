@@ -105,7 +105,7 @@ def fill_z(t, y, n2, ki, z, em):
     slip_columns(em, z)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def slip_columns(em, z):
     """With Stribeck or viscous slip laws (``em.vd``): each element's slip-force excess over
     its Coulomb level, ``E_j = (mu_s - mu_k) exp(-|v_j / vs_j|^delta_j) N_j + viscous_j |v_j|``,

@@ -36,9 +36,9 @@ KARNOPP = 1
 #: even never taken, slowed the constant-limit kernels' hot loop by half)
 REGULARIZED_LOADED = 2
 KARNOPP_LOADED = 3
-#: the dynamic models: one internal state per friction element after the 2n mechanical ones
-LUGRE = 4
-DAHL = 5
+#: the dynamic models (LuGre, Dahl: ``tpar[3]`` 0 or 1, a run-time choice -- one compile for
+#: both): one internal state per friction element after the 2n mechanical ones
+DYNAMIC = 4
 
 SAFETY = 0.9  # scipy.integrate._ivp.rk: the same three constants, so the steps are the same
 MIN_FACTOR = 0.2
@@ -67,7 +67,7 @@ def _normal(Nr, n0, j, z):
     return max(n0[j] + _row(Nr, j, z), 0.0)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _slip(fk, fs, sl, j, v):
     """Element j's slip force (per unit normal force for a load-dependent one; without its
     viscous term) at relative velocity v, signed: Coulomb's ``fk sign(v)``, Stribeck's
@@ -86,6 +86,34 @@ def _slip(fk, fs, sl, j, v):
     if sl[0, j] > 0.0:
         mag += (fs[j] - fk[j]) * math.exp(-(abs(v) / sl[0, j]) ** sl[1, j])
     return mag if v > 0.0 else -mag
+
+
+@njit(cache=True)
+def _dynamic_forces(tpar, y, n, m, rv, fs, fk, sl, F, fb):
+    """The dynamic models' friction forces ``F`` and the rates of their internal states
+    (into ``fb[4]``; the states are ``y[2n:]``): LuGre (``tpar[3] == 0``: bristle deflections)
+    or Dahl (forces). Out of line, so that `rhs`, inlined at every stage, stays small (inlined
+    it doubled the RK kernels' compile time)."""
+    s0 = tpar[0]
+    if tpar[3] == 0.0:
+        s1 = tpar[1]
+        for j in range(m):
+            g = rv[n + j]
+            vs = sl[0, j] if sl[0, j] > 0.0 else tpar[2]
+            cur = fk[j] + (fs[j] - fk[j]) * math.exp(-(abs(g) / vs) ** sl[1, j])
+            zj = y[2 * n + j]
+            dz = g - s0 * abs(g) * zj / cur
+            fb[4, j] = dz
+            F[j] = s0 * zj + s1 * dz + sl[2, j] * g
+        return
+    al = tpar[1]
+    for j in range(m):
+        g = rv[n + j]
+        fj = y[2 * n + j]
+        sg = 1.0 if g > 0.0 else (-1.0 if g < 0.0 else 0.0)
+        w = max(1.0 - fj * sg / fk[j], 0.0)
+        fb[4, j] = s0 * g * (w if al == 1.0 else w ** al)
+        F[j] = fj + sl[2, j] * g
 
 
 @njit(cache=True, inline="always")
@@ -123,27 +151,8 @@ def rhs(t, y, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, sl, eom, eOm, eknots, ecoef
                 F[j] += sl[2, j] * g
             else:
                 F[j] = fk[j] * math.tanh(C * g)
-    elif tcode == LUGRE:  # the bristle deflections y[2n:] and their rates (in fb[4])
-        s0 = tpar[0]
-        s1 = tpar[1]
-        for j in range(m):
-            g = rv[n + j]
-            vs = sl[0, j] if sl[0, j] > 0.0 else tpar[2]
-            cur = fk[j] + (fs[j] - fk[j]) * math.exp(-(abs(g) / vs) ** sl[1, j])
-            zj = y[2 * n + j]
-            dz = g - s0 * abs(g) * zj / cur
-            fb[4, j] = dz
-            F[j] = s0 * zj + s1 * dz + sl[2, j] * g
-    elif tcode == DAHL:  # the Dahl forces y[2n:] and their rates (in fb[4])
-        s0 = tpar[0]
-        al = tpar[1]
-        for j in range(m):
-            g = rv[n + j]
-            fj = y[2 * n + j]
-            sg = 1.0 if g > 0.0 else (-1.0 if g < 0.0 else 0.0)
-            w = max(1.0 - fj * sg / fk[j], 0.0)
-            fb[4, j] = s0 * g * (w if al == 1.0 else w ** al)
-            F[j] = fj + sl[2, j] * g
+    elif tcode == DYNAMIC:
+        _dynamic_forces(tpar, y, n, m, rv, fs, fk, sl, F, fb)
     else:  # KARNOPP: slip outside the band, consistent stick forces inside (box problem)
         eta = tpar[0]
         ns = 0
@@ -177,7 +186,7 @@ def rhs(t, y, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, sl, eom, eOm, eknots, ecoef
             s -= Wm[i, j] * F[j]
         out[k, i] = y[n + i]
         out[k, n + i] = s
-    if tcode == LUGRE or tcode == DAHL:
+    if tcode == DYNAMIC:
         for j in range(m):
             out[k, 2 * n + j] = fb[4, j]
 
@@ -558,38 +567,20 @@ def work_integrals_karnopp_loaded(km, exc, tpar, A, B, C, ts, ys, hs):
 
 
 @njit(cache=True)
-def rk_solve_lugre(km, exc, tpar, A, B, C, E, error_order, t0, t1, y0,
-                   rtol, atol, first_step, max_step, max_steps, record):
-    """`_rk_solve` for the LuGre model (``tpar``: sigma0, sigma1, default Stribeck velocity;
-    ``y0``: 2n mechanical states, then the m bristle deflections)."""
-    return _rk_solve(km, exc, LUGRE, tpar, A, B, C, E, error_order, t0, t1, y0,
+def rk_solve_dynamic(km, exc, tpar, A, B, C, E, error_order, t0, t1, y0,
+                     rtol, atol, first_step, max_step, max_steps, record):
+    """`_rk_solve` for the dynamic models (``tpar``: LuGre ``sigma0, sigma1, default Stribeck
+    velocity, 0``; Dahl ``sigma0, alpha, 0, 1``; ``y0``: 2n mechanical states, then the m
+    internal ones)."""
+    return _rk_solve(km, exc, DYNAMIC, tpar, A, B, C, E, error_order, t0, t1, y0,
                      rtol, atol, first_step, max_step, max_steps, record)
 
 
 @njit(cache=True)
-def evaluate_rows_lugre(km, exc, tpar, ts, ys):
-    return _evaluate_rows(km, exc, LUGRE, tpar, ts, ys)
+def evaluate_rows_dynamic(km, exc, tpar, ts, ys):
+    return _evaluate_rows(km, exc, DYNAMIC, tpar, ts, ys)
 
 
 @njit(cache=True)
-def work_integrals_lugre(km, exc, tpar, A, B, C, ts, ys, hs):
-    return _work_integrals(km, exc, LUGRE, tpar, A, B, C, ts, ys, hs)
-
-
-@njit(cache=True)
-def rk_solve_dahl(km, exc, tpar, A, B, C, E, error_order, t0, t1, y0,
-                  rtol, atol, first_step, max_step, max_steps, record):
-    """`_rk_solve` for Dahl's model (``tpar``: sigma0, alpha; ``y0``: 2n mechanical states,
-    then the m Dahl forces)."""
-    return _rk_solve(km, exc, DAHL, tpar, A, B, C, E, error_order, t0, t1, y0,
-                     rtol, atol, first_step, max_step, max_steps, record)
-
-
-@njit(cache=True)
-def evaluate_rows_dahl(km, exc, tpar, ts, ys):
-    return _evaluate_rows(km, exc, DAHL, tpar, ts, ys)
-
-
-@njit(cache=True)
-def work_integrals_dahl(km, exc, tpar, A, B, C, ts, ys, hs):
-    return _work_integrals(km, exc, DAHL, tpar, A, B, C, ts, ys, hs)
+def work_integrals_dynamic(km, exc, tpar, A, B, C, ts, ys, hs):
+    return _work_integrals(km, exc, DYNAMIC, tpar, A, B, C, ts, ys, hs)

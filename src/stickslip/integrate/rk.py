@@ -27,8 +27,8 @@ _KERNELS = {
     Regularized: (_rk.rk_solve_regularized, _rk.evaluate_rows_regularized,
                   _rk.work_integrals_regularized),
     Karnopp: (_rk.rk_solve_karnopp, _rk.evaluate_rows_karnopp, _rk.work_integrals_karnopp),
-    LuGreModel: (_rk.rk_solve_lugre, _rk.evaluate_rows_lugre, _rk.work_integrals_lugre),
-    DahlModel: (_rk.rk_solve_dahl, _rk.evaluate_rows_dahl, _rk.work_integrals_dahl),
+    LuGreModel: (_rk.rk_solve_dynamic, _rk.evaluate_rows_dynamic, _rk.work_integrals_dynamic),
+    DahlModel: (_rk.rk_solve_dynamic, _rk.evaluate_rows_dynamic, _rk.work_integrals_dynamic),
 }
 #: the dynamic models: one internal state per friction element
 DYNAMIC = (LuGreModel, DahlModel)
@@ -58,9 +58,9 @@ def _parameters(treatment) -> np.ndarray:
     if isinstance(treatment, Regularized):
         return np.array([treatment.C, treatment.stick_level])
     if isinstance(treatment, LuGreModel):
-        return np.array([treatment.sigma0, treatment.sigma1, treatment.v_stribeck])
+        return np.array([treatment.sigma0, treatment.sigma1, treatment.v_stribeck, 0.0])
     if isinstance(treatment, DahlModel):
-        return np.array([treatment.sigma0, treatment.alpha])
+        return np.array([treatment.sigma0, treatment.alpha, 0.0, 1.0])
     return np.array([treatment.eta, 0.0])
 
 

@@ -24,21 +24,14 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT / "src"), str(ROOT / "benchmarks")]
 
-from stickslip import FrictionElement, Harmonic, Karnopp, System, simulate  # noqa: E402
+from stickslip import Harmonic, Karnopp, simulate  # noqa: E402
 from stickslip.friction_laws import Stribeck  # noqa: E402
 from stickslip.learned import fit_learned  # noqa: E402
-from stickslip.model.presets import seed_2dof  # noqa: E402
+from stickslip.seed.laws import seed_dampers  # noqa: E402
 
 from _timing import solve_time, table  # noqa: E402
 
 TRUE = Stribeck(f_coulomb=3500.0, f_static=5000.0, v_stribeck=0.01, delta=2.0, viscous=2000.0)
-
-
-def _seed_with(**law):
-    base = seed_2dof()
-    els = [FrictionElement(e.name, e.p, e.q, 5000.0, 3500.0, **law)
-           if isinstance(e, FrictionElement) else e for e in base.elements]
-    return System(base.bodies, tuple(els), base.input_delays)
 
 
 def main() -> None:
@@ -67,8 +60,8 @@ def main() -> None:
     kw = dict(t_span=10.0, rtol=1e-8, atol=1e-6)
     rows = []
     res = {}
-    for name, sy in (("Stribeck (true)", _seed_with(v_stribeck=0.01, viscous=2000.0)),
-                     ("learned", _seed_with(slip_law=fit.law))):
+    for name, sy in (("Stribeck (true)", seed_dampers(f_kinetic=3500.0, v_stribeck=0.01, viscous=2000.0)),
+                     ("learned", seed_dampers(f_kinetic=3500.0, slip_law=fit.law))):
         wall, r = solve_time(lambda s=sy: simulate(s, exc, Karnopp(1e-6), **kw), a.repeat)
         res[name] = (wall, r)
     w0, r0 = res["Stribeck (true)"]

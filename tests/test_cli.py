@@ -10,6 +10,7 @@ import pandas as pd
 import pytest
 
 from stickslip.cli import main
+from waiting import wait_for
 
 COLUMNS = ["t", "x", "xdot", "y1", "y2", "v1", "v2", "vrel1", "vrel2", "Fel1", "Fel2",
            "Ff1", "Ff2", "mode1", "mode2", "h"]
@@ -231,15 +232,6 @@ def test_to_csv_into_a_missing_directory_names_it(tmp_path):
 # ------------------------------------------------------------------------------------------
 # signals: SIGTERM stops cleanly (one line, exit 143, no partial file, journal consistent)
 # ------------------------------------------------------------------------------------------
-def _wait_for(cond, timeout=120.0):
-    import time
-
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if cond():
-            return True
-        time.sleep(0.05)
-    return False
 
 
 def test_sigterm_while_writing_leaves_no_partial_file(tmp_path):
@@ -249,7 +241,7 @@ def test_sigterm_while_writing_leaves_no_partial_file(tmp_path):
     p = subprocess.Popen([sys.executable, "-m", "stickslip", "simulate", "--treatment", "exact",
                           "--amplitude", "0.02", "--omega", "5", "--t-end", "100", "--dt-out",
                           "1e-4", "--out", str(out)], stderr=subprocess.PIPE, text=True)
-    assert _wait_for(lambda: any(f.name.endswith(".part") for f in tmp_path.iterdir()))
+    assert wait_for(lambda: any(f.name.endswith(".part") for f in tmp_path.iterdir()))
     p.send_signal(signal.SIGTERM)
     _, err = p.communicate(timeout=60)
     assert p.returncode == 143
@@ -265,7 +257,7 @@ def test_sigterm_to_a_sweep_keeps_a_consistent_journal(tmp_path):
     argv = [sys.executable, "-m", "stickslip", "sweep", "--n-omega", "120", "--treatments",
             "karnopp", "--out", str(out), "--workers", "2", "--quiet", "--batch-size", "4"]
     p = subprocess.Popen(argv, stderr=subprocess.PIPE, text=True)
-    assert _wait_for(lambda: journal.exists() and journal.read_text().count("\n") >= 3)
+    assert wait_for(lambda: journal.exists() and journal.read_text().count("\n") >= 3)
     p.send_signal(signal.SIGTERM)
     _, err = p.communicate(timeout=60)
     assert p.returncode == 143 and "terminated" in err and "Traceback" not in err

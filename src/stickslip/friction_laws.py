@@ -53,6 +53,17 @@ def motion(t, x) -> tuple[np.ndarray, np.ndarray]:
     return t, x
 
 
+def forces(F, n) -> np.ndarray:
+    """Checked measured forces: ``n`` finite numbers (N)."""
+    try:
+        F = np.asarray(F, dtype=float).ravel()
+    except (TypeError, ValueError):
+        raise ModelError("`F` must be an array of numbers (the measured force in N).") from None
+    if F.size != n or not np.all(np.isfinite(F)):
+        raise ModelError(f"`F` must hold {n} finite values (one per sample, N); got {F.size}.")
+    return F
+
+
 def _stribeck_g(v, fc, fs, vs, delta):
     """``Fc + (Fs - Fc) exp(-|v / vs|^delta)`` (N)."""
     return fc + (fs - fc) * np.exp(-np.abs(np.asarray(v, dtype=float) / vs) ** delta)

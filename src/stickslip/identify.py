@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import ModelError
-from .friction_laws import LAWS, Coulomb, Dahl, LuGre, Stribeck, motion
+from .friction_laws import LAWS, Coulomb, Dahl, LuGre, Stribeck, forces, motion
 
 #: the parameters fitted by default (the others fixed at their defaults or given values)
 FREE = {
@@ -90,10 +90,7 @@ class Fit:
         """The fit on other loops (held out): rms error (N) and R^2 of the fitted law's
         response against ``F``."""
         t, x = motion(t, x)
-        F = _force(F, t.size)
-        r = F - self.law.response(t, x)
-        return {"rms_N": float(np.sqrt(np.mean(r ** 2))),
-                "r2": float(1.0 - np.sum(r ** 2) / np.sum((F - F.mean()) ** 2))}
+        return scores(forces(F, t.size), self.law.response(t, x))
 
     def plot(self, t, x, F):
         """Measured against fitted loops: force over displacement and over velocity, and the
@@ -101,7 +98,7 @@ class Fit:
         import matplotlib.pyplot as plt
 
         t, x = motion(t, x)
-        F = _force(F, t.size)
+        F = forces(F, t.size)
         Ff = self.law.response(t, x)
         v = np.gradient(x, t)
         fig, ax = plt.subplots(1, 3, figsize=(13, 4), constrained_layout=True)
@@ -121,14 +118,11 @@ class Fit:
         return fig, ax
 
 
-def _force(F, n) -> np.ndarray:
-    try:
-        F = np.asarray(F, dtype=float).ravel()
-    except (TypeError, ValueError):
-        raise ModelError("`F` must be an array of numbers (the measured force in N).") from None
-    if F.size != n or not np.all(np.isfinite(F)):
-        raise ModelError(f"`F` must hold {n} finite values (one per sample, N); got {F.size}.")
-    return F
+def scores(F, G) -> dict:
+    """How well forces ``G`` match ``F`` (N): rms error (N) and R^2."""
+    r = F - G
+    return {"rms_N": float(np.sqrt(np.mean(r ** 2))),
+            "r2": float(1.0 - np.sum(r ** 2) / max(np.sum((F - F.mean()) ** 2), 1e-300))}
 
 
 def fit_law(law, t, x, F, *, free=None, fixed=None, initial=None,
@@ -156,7 +150,7 @@ def fit_law(law, t, x, F, *, free=None, fixed=None, initial=None,
     if law not in LAWS:
         raise ModelError(f"`law` ({law!r}) must be one of {sorted(LAWS)}.")
     t, x = motion(t, x)
-    F = _force(F, t.size)
+    F = forces(F, t.size)
     cls = LAWS[law]
     names = tuple(FREE[law] if free is None else free)
     known = set(cls.PARAMETERS)
@@ -164,7 +158,7 @@ def fit_law(law, t, x, F, *, free=None, fixed=None, initial=None,
         if n not in known:
             raise ModelError(f"`{n}` is not a parameter of {cls.__name__} "
                              f"({', '.join(cls.PARAMETERS)}).")
-    v = np.gradient(x, t)
+    v = np.gradient(x, t)  # (for the stuck samples and the starting values)
     if law in ("coulomb", "stribeck"):
         vmin = 1e-3 * np.abs(v).max() if stick_velocity is None else float(stick_velocity)
         use = np.abs(v) > vmin
@@ -198,8 +192,8 @@ def fit_law(law, t, x, F, *, free=None, fixed=None, initial=None,
     lower = np.array([0.0 if k == "plain" else q0i - 30.0 for k, q0i in zip(kinds, q0)])
     upper = np.array([np.inf if k == "plain" else q0i + 30.0 for k, q0i in zip(kinds, q0)])
 
-    def residual(q):
-        return (F - _response(law, params(q), t, x, v))[use]
+    def residual(q):  # (every trial is a valid law: the coordinates see to it)
+        return (F - cls(**params(q)).response(t, x))[use]
 
     sol = least_squares(residual, np.maximum(q0, lower), bounds=(lower, upper),
                         x_scale="jac", method="trf", ftol=1e-12, xtol=1e-12,
@@ -230,36 +224,8 @@ def fit_law(law, t, x, F, *, free=None, fixed=None, initial=None,
                          "may not show what it models.") from None
     res = np.full(t.size, np.nan)
     res[use] = r
-    Fu = F[use]
-    return Fit(fitted, names, values, se, res, float(np.sqrt(np.mean(r ** 2))),
-               float(1.0 - (r @ r) / np.sum((Fu - Fu.mean()) ** 2)), int(use.sum()))
-
-
-def _response(law, p, t, x, v):
-    """The law's response without re-checking its parameters at every iteration (the
-    optimizer may try values a law refuses, e.g. f_static < f_coulomb on its way)."""
-    if law == "coulomb":
-        return p["f_kinetic"] * np.sign(v)
-    if law == "stribeck":
-        g = p["f_coulomb"] + (p["f_static"] - p["f_coulomb"]) * np.exp(
-            -np.abs(v / p["v_stribeck"]) ** p["delta"])
-        return np.sign(v) * g + p["viscous"] * v
-    if law == "dahl":
-        return Dahl.response(_Raw(p), t, x)
-    return LuGre.response(_Raw(p), t, x)
-
-
-class _Raw:
-    """Parameters as attributes, for the laws' response methods (unchecked)."""
-
-    def __init__(self, p):
-        self.__dict__.update(p)
-
-    def g(self, v):
-        return LuGre.g(self, v)
-
-    def states(self, t, x):
-        return LuGre.states(self, t, x)
+    sc = scores(F[use], F[use] - r)
+    return Fit(fitted, names, values, se, res, sc["rms_N"], sc["r2"], int(use.sum()))
 
 
 def _guess(law, vu, Fu, t, x, F) -> dict:
@@ -323,7 +289,7 @@ def write_loops(path, t, x, F) -> None:
     from .io import atomic_write
 
     t, x = motion(t, x)
-    F = _force(F, t.size)
+    F = forces(F, t.size)
     with atomic_write(path) as tmp, open(tmp, "w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)
         w.writerow(["t", "x", "F"])

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import ModelError
-from .friction_laws import motion
+from .friction_laws import forces, motion
 
 #: the most hidden units a kernel table holds
 MAX_HIDDEN = 64
@@ -149,25 +149,16 @@ class LearnedFit:
                 "n_train": self.n_train, "n_held_out": self.n_held_out}
 
 
-def _score(F, G) -> dict:
-    r = F - G
-    return {"rms_N": float(np.sqrt(np.mean(r ** 2))),
-            "r2": float(1.0 - np.sum(r ** 2) / max(np.sum((F - F.mean()) ** 2), 1e-300))}
-
-
 def fit_learned(t, x, F, *, hidden: int = 16, holdout: float = 0.25, stick_velocity=None,
                 seed: int = 0) -> LearnedFit:
     """Fit a `LearnedLaw` to loops ``(t, x, F)`` (module docstring). The last ``holdout``
     fraction of the samples (in time) is held out and scored, not fitted."""
     from sklearn.neural_network import MLPRegressor
 
+    from .identify import scores
+
     t, x = motion(t, x)
-    try:
-        F = np.asarray(F, dtype=float).ravel()
-    except (TypeError, ValueError):
-        raise ModelError("`F` must be an array of numbers (N).") from None
-    if F.size != t.size or not np.all(np.isfinite(F)):
-        raise ModelError(f"`F` must hold {t.size} finite values (one per sample, N).")
+    F = forces(F, t.size)
     if isinstance(hidden, bool) or not isinstance(hidden, int | np.integer) or \
             not 1 <= hidden <= MAX_HIDDEN:
         raise ModelError(f"`hidden` ({hidden!r}) must be an integer in 1..{MAX_HIDDEN}.")
@@ -194,8 +185,8 @@ def fit_learned(t, x, F, *, hidden: int = 16, holdout: float = 0.25, stick_veloc
     law = LearnedLaw(vs, fsc, W[0], W[1], net.intercepts_[0], net.coefs_[1][:, 0],
                      float(net.intercepts_[1][0]),
                      (float(np.abs(v[tr]).min()), float(np.abs(v[tr]).max())))
-    train = _score(F[tr], law.slip_force(v[tr]))
-    held = _score(F[te], law.slip_force(v[te])) if te.any() else {}
+    train = scores(F[tr], law.slip_force(v[tr]))
+    held = scores(F[te], law.slip_force(v[te])) if te.any() else {}
     return LearnedFit(law, train, held, int(tr.sum()), int(te.sum()))
 
 

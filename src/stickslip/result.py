@@ -311,7 +311,7 @@ class Result:
     def _repr_html_(self) -> str:
         """A summary for Jupyter: status and cost, stick fractions, largest values, the
         energy balance."""
-        from html import escape
+        from ._html import html_table
 
         st = self.stats
         sy = self.system
@@ -329,10 +329,7 @@ class Result:
                 f"{n} {v:.4g}" for n, v in zip(sy.friction_names, np.abs(self.Ff).max(axis=0)))))
             eb = self.energy_balance()
             rows.append(("energy balance", f"relative residual {eb['relative']:.1e}"))
-        body = "".join(f"<tr><th style='text-align:left'>{escape(k)}</th>"
-                       f"<td style='text-align:left'>{escape(str(v))}</td></tr>"
-                       for k, v in rows)
-        return f"<table><caption>stickslip Result</caption>{body}</table>"
+        return html_table("stickslip Result", rows)
 
     def max_abs(self) -> dict[str, float]:
         """Largest ``|y_i|`` per DOF and ``|Ff_j|`` per friction element

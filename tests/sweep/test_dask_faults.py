@@ -19,6 +19,7 @@ import pytest
 
 from stickslip.sweep import Dask, Processes, omega_grid, read_journal, sweep
 from stickslip.sweep.plan import point_key
+from waiting import wait_for
 
 distributed = pytest.importorskip("distributed")
 
@@ -31,13 +32,6 @@ def _journal_keys(path):
     return [point_key(json.loads(x)["config"]) for x in lines]
 
 
-def _wait_for(cond, timeout=120.0) -> bool:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if cond():
-            return True
-        time.sleep(0.02)
-    return False
 
 
 def test_a_worker_killed_mid_batch_is_retried_nothing_lost_nothing_twice(tmp_path):
@@ -52,7 +46,7 @@ def test_a_worker_killed_mid_batch_is_retried_nothing_lost_nothing_twice(tmp_pat
         pids = client.run(os.getpid)  # worker address -> pid
 
         def kill_a_busy_worker():
-            if not _wait_for(lambda: journal.exists() and len(read_journal(journal)) >= 6):
+            if not wait_for(lambda: journal.exists() and len(read_journal(journal)) >= 6):
                 return
             end = time.monotonic() + 30
             while time.monotonic() < end:
@@ -88,7 +82,7 @@ def test_a_signal_stops_a_dask_sweep_cleanly_and_it_resumes(tmp_path, sig, code,
             "--batch-size", "2"]
     p = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     try:
-        assert _wait_for(lambda: journal.exists() and journal.read_text().count("\n") >= 5)
+        assert wait_for(lambda: journal.exists() and journal.read_text().count("\n") >= 5)
         p.send_signal(sig)
         _, err = p.communicate(timeout=60)
     finally:

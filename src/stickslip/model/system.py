@@ -265,7 +265,7 @@ class System:
 
     def _repr_html_(self) -> str:
         """A summary for Jupyter: DOFs, elements, inputs and natural frequencies."""
-        from html import escape
+        from .._html import html_table
 
         rows = [("DOFs", ", ".join(f"{n} ({d})" for n, d in zip(self.dof_names,
                                                               self.dof_descriptions))),
@@ -280,10 +280,7 @@ class System:
                 continue
             rows.append((f"natural frequencies, {label} (Hz)",
                          ", ".join(f"{x:.3g}" for x in f) or "none (no free DOF)"))
-        body = "".join(f"<tr><th style='text-align:left'>{escape(k)}</th>"
-                       f"<td style='text-align:left'>{escape(str(v))}</td></tr>"
-                       for k, v in rows)
-        return f"<table><caption>stickslip System</caption>{body}</table>"
+        return html_table("stickslip System", rows)
 
     # -- sizes ------------------------------------------------------------------------------
     @property

@@ -11,6 +11,8 @@ velocities and friction forces over the last two seconds.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from ..excitation import Harmonic
@@ -32,17 +34,20 @@ LUGRE_SIGMA0 = 1e8
 LUGRE_SIGMA1 = 5e3
 
 
-def stribeck_2dof(kinetic_ratio: float = KINETIC_RATIO, v_stribeck: float = V_STRIBECK):
-    """The seed's 2-DOF structure (Table 1) with Stribeck dampers: the breakaway force is the
-    seed's FsMax (5000 N), falling to ``kinetic_ratio`` of it over ``v_stribeck`` (m/s)."""
+def seed_dampers(**fields) -> System:
+    """The seed's 2-DOF structure (Table 1) with these fields of both friction elements
+    changed (e.g. ``f_kinetic=3500.0, v_stribeck=0.01``)."""
     base = seed_2dof()
-    els = []
-    for e in base.elements:
-        if isinstance(e, FrictionElement):
-            e = FrictionElement(e.name, e.p, e.q, e.fs_max, kinetic_ratio * e.fs_max,
-                                v_stribeck=v_stribeck)
-        els.append(e)
-    return System(base.bodies, tuple(els), base.input_delays)
+    els = tuple(replace(e, **fields) if isinstance(e, FrictionElement) else e
+                for e in base.elements)
+    return System(base.bodies, els, base.input_delays)
+
+
+def stribeck_2dof(kinetic_ratio: float = KINETIC_RATIO, v_stribeck: float = V_STRIBECK):
+    """The seed's 2-DOF structure with Stribeck dampers: the breakaway force is the seed's
+    FsMax (5000 N), falling to ``kinetic_ratio`` of it over ``v_stribeck`` (m/s)."""
+    fs = seed_2dof().fs_max[0]
+    return seed_dampers(f_kinetic=kinetic_ratio * fs, v_stribeck=v_stribeck)
 
 
 def _lugre() -> LuGreModel:
@@ -102,4 +107,4 @@ def fig_friction_laws(results, t_window=(8.0, 10.0)):
     return fig
 
 
-__all__ = ["friction_law_study", "fig_friction_laws", "stribeck_2dof"]
+__all__ = ["fig_friction_laws", "friction_law_study", "seed_dampers", "stribeck_2dof"]

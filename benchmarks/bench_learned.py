@@ -7,7 +7,8 @@ on a test rig: 20 s of strokes of growing amplitude (10 -> 30 mm at 1 Hz), sampl
 with Gaussian noise of ``--noise`` times the breakaway force on the force. A `LearnedLaw` is
 fitted to the first 75 % of the samples (`fit_learned`); the rest is held out. Then the seed's
 2-DOF structure with those dampers in both stages, at the seed case (A = 20 mm, omega = 5
-rad/s, 10 s), under Karnopp(1e-6) RK23 at the seed's tolerances: the true Stribeck law against
+rad/s, 10 s), under Karnopp(1e-6) RK23 at the seed's tolerances and under Exact (the seed's
+hybrid: the learned law while slipping, exact set-valued stick): the true Stribeck law against
 the learned one -- the largest displacement difference, stick fractions, and the compiled solve
 times (medians of ``--repeat``) with their ratio.
 """
@@ -24,7 +25,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT / "src"), str(ROOT / "benchmarks")]
 
-from stickslip import Harmonic, Karnopp, simulate  # noqa: E402
+from stickslip import Exact, Harmonic, Karnopp, simulate  # noqa: E402
 from stickslip.friction_laws import Stribeck  # noqa: E402
 from stickslip.learned import fit_learned  # noqa: E402
 from stickslip.seed.laws import seed_dampers  # noqa: E402
@@ -57,23 +58,32 @@ def main() -> None:
           f"({dv.max() / 5000:.2%} of the breakaway force)\n")
 
     exc = Harmonic(0.02, 5.0)
-    kw = dict(t_span=10.0, rtol=1e-8, atol=1e-6)
-    rows = []
-    res = {}
-    for name, sy in (("Stribeck (true)", seed_dampers(f_kinetic=3500.0, v_stribeck=0.01, viscous=2000.0)),
-                     ("learned", seed_dampers(f_kinetic=3500.0, slip_law=fit.law))):
-        wall, r = solve_time(lambda s=sy: simulate(s, exc, Karnopp(1e-6), **kw), a.repeat)
-        res[name] = (wall, r)
-    w0, r0 = res["Stribeck (true)"]
-    for name, (wall, r) in res.items():
-        q0 = np.column_stack([np.interp(r.t, r0.t, r0.q[:, i]) for i in range(2)])
-        err = float(np.abs(r.q - q0).max())
-        sf = ", ".join(f"{s:.1%}" for s in r.stick_fraction())
-        rows.append((name, f"{wall * 1e3:.2f} ms", f"{wall / w0:.2f}", f"{r.stats.n_steps}",
-                     sf, f"{err:.2e}", f"{err / np.abs(r0.q).max():.2%}"))
-    print("## The seed case with these dampers, Karnopp(1e-6) RK23, rtol 1e-8, atol 1e-6")
-    table(rows, ["solve (median)", "cost ratio", "steps", "stuck (primary, secondary)",
-                 "max |Δq| (m)", "of max |q|"])
+    systems = (("Stribeck (true)", seed_dampers(f_kinetic=3500.0, v_stribeck=0.01,
+                                                viscous=2000.0)),
+               ("learned", seed_dampers(f_kinetic=3500.0, slip_law=fit.law)))
+    for title, treat, kw in (
+            ("Karnopp(1e-6) RK23, rtol 1e-8, atol 1e-6", Karnopp(1e-6),
+             dict(t_span=10.0, rtol=1e-8, atol=1e-6)),
+            ("Exact() (the hybrid: exact set-valued stick; slip modes by DOP853), rtol 1e-10",
+             Exact(), dict(t_span=10.0, rtol=1e-10))):
+        rows = []
+        res = {}
+        for name, sy in systems:
+            wall, r = solve_time(lambda s=sy: simulate(s, exc, treat, **kw), a.repeat)
+            res[name] = (wall, r)
+        w0, r0 = res["Stribeck (true)"]
+        for name, (wall, r) in res.items():
+            q0 = np.column_stack([np.interp(r.t, r0.t, r0.q[:, i]) for i in range(2)])
+            err = float(np.abs(r.q - q0).max())
+            sf = ", ".join(f"{s:.1%}" for s in r.stick_fraction())
+            n = f"{r.stats.n_steps}" + (f" ({r.stats.n_events} events)"
+                                        if isinstance(treat, Exact) else "")
+            rows.append((name, f"{wall * 1e3:.2f} ms", f"{wall / w0:.2f}", n, sf,
+                         f"{err:.2e}", f"{err / np.abs(r0.q).max():.2%}"))
+        print(f"## The seed case with these dampers, {title}")
+        table(rows, ["solve (median)", "cost ratio", "steps", "stuck (primary, secondary)",
+                     "max |Δq| (m)", "of max |q|"])
+        print()
 
 
 if __name__ == "__main__":

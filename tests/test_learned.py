@@ -76,8 +76,8 @@ def test_learned_law_round_trip_and_errors(tmp_path, fitted):
     with pytest.raises(ModelError, match="replaces the Stribeck law"):
         FrictionElement("f", BodyPoint("m"), TrackPoint(), 900.0, v_stribeck=0.01,
                         slip_law=fitted.law)
-    with pytest.raises(ModelError, match="Exact does not propagate"):
-        simulate(_system(fitted.law), Harmonic(0.01, 12.0), Exact(), t_span=0.1)
+    with pytest.raises(ModelError, match="learned slip law"):
+        simulate(_system(fitted.law), Harmonic(0.01, 12.0), Exact("expm"), t_span=0.1)
     with pytest.raises(ModelError, match="hidden"):
         fit_learned(T, X, X, hidden=0)
     (tmp_path / "bad.json").write_text("{")

@@ -12,8 +12,9 @@ to a `LearnedLaw`: plain arrays, which a `FrictionElement(..., slip_law=law)` ha
 kernels (one column of the slip-law table ``KernelModel.sl``; no Python call per step).
 
 The hybrid: the learned law while slipping, set-valued stick at the element's static limit
-``fs_max`` -- under `Karnopp` (its band and consistent stick forces) and `Regularized`
-(``F = law(v) tanh(C |v|)``); `Exact` refuses it (a nonlinear slip mode has no closed form).
+``fs_max`` -- under `Exact` (exact stick and events; the nonlinear slip modes by the compiled
+DOP853; the law's magnitude capped at the static limit), `Karnopp` (its band and consistent
+stick forces) and `Regularized` (``F = law(v) tanh(C |v|)``).
 """
 
 from __future__ import annotations

@@ -103,10 +103,15 @@ def test_bad_slip_law_and_exact_refuses():
         simulate(_system(v_stribeck=VS), EXC, Exact(propagation="expm"), t_span=0.1)
 
 
-def _reference_exact(T):
+def _stribeck_force(vr, s):
+    return s * (FK + (FS - FK) * math.exp(-(abs(vr) / VS) ** DL)) + S2 * vr
+
+
+def _reference_exact(T, force=_stribeck_force, fs=FS):
     """An independent event-driven solution: scipy DOP853 in each phase, terminal events.
-    Slip (s = +-1): M x'' = -K (x - u) - s g(|v|) - S2 v until v = 0; stick: x moves with the
-    track while the force that holds it, -K (x - u) - M u'', stays within FS."""
+    Slip (s = +-1): M x'' = -K (x - u) - force(v, s) until v = 0 (Stribeck's ``s g(|v|) + S2
+    v`` by default); stick: x moves with the track while the force that holds it,
+    -K (x - u) - M u'', stays within fs."""
     A, w = 0.01, 12.0
     u = lambda t: A * math.sin(w * t)  # noqa: E731
     du = lambda t: A * w * math.cos(w * t)  # noqa: E731
@@ -118,8 +123,7 @@ def _reference_exact(T):
         if s != 0:
             def f(tt, y, s=s):
                 vr = y[1] - du(tt)
-                return [y[1], (-K * (y[0] - u(tt)) - s * (
-                    FK + (FS - FK) * math.exp(-(abs(vr) / VS) ** DL)) - S2 * vr) / M]
+                return [y[1], (-K * (y[0] - u(tt)) - force(vr, s)) / M]
 
             def rest(tt, y, s=s):
                 return s * (y[1] - du(tt))
@@ -132,13 +136,13 @@ def _reference_exact(T):
             if sol.status != 1:
                 break
             F = need(t, x)
-            s = 0 if abs(F) <= FS else (1 if F > 0 else -1)
+            s = 0 if abs(F) <= fs else (1 if F > 0 else -1)
             v = du(t) if s == 0 else v
         else:
             x0, u0 = x, u(t)
 
             def limit(tt, y, x0=x0, u0=u0):
-                return FS - abs(need(tt, x0 + u(tt) - u0))
+                return fs - abs(need(tt, x0 + u(tt) - u0))
 
             limit.terminal, limit.direction = True, -1
             sol = solve_ivp(lambda tt, y: [0.0], (t, T), [0.0], method="DOP853", rtol=1e-12,
@@ -243,3 +247,72 @@ def test_dynamic_models_refuse_load_dependent_elements():
         LoadedFriction("f", BodyPoint("m"), TrackPoint(), 0.3, n0=3000.0)))
     with pytest.raises(ModelError, match="load-dependent"):
         simulate(sy, EXC, LuGreModel(), t_span=0.1)
+
+
+def _learned_law():
+    """A learned law written down (not fitted): its magnitude differs between directions
+    (781 N pushing, 687 N pulling as it leaves rest, both below FS), falls with speed and
+    rises again -- nothing the Stribeck form can express."""
+    from stickslip.learned import LearnedLaw
+
+    return LearnedLaw(v_scale=0.05, f_scale=100.0, wv=[-1.0, 2.0], ws=[0.2, 0.0],
+                      b1=[0.5, 0.0], w2=[3.0, 1.0], b2=6.0)
+
+
+def test_exact_learned_law_against_an_event_driven_scipy_reference():
+    """The seed's hybrid (§5.4): a learned slip law while slipping, exact set-valued stick."""
+    law = _learned_law()
+
+    def force(vr, s):  # the network by hand, in the direction of the slip phase
+        x = abs(vr) / 0.05
+        return s * 100.0 * (3.0 * math.tanh(-x + 0.2 * s + 0.5) + math.tanh(2.0 * x) + 6.0)
+
+    np.testing.assert_allclose([force(v, np.sign(v)) for v in (-0.1, -1e-3, 2e-3, 0.3)],
+                               law.slip_force(np.array([-0.1, -1e-3, 2e-3, 0.3])), rtol=1e-14)
+    sy = System(bodies=(Body("m", M),), elements=(
+        Spring("k", BodyPoint("m"), TrackPoint(), K),
+        FrictionElement("f", BodyPoint("m"), TrackPoint(), FS, FK, slip_law=law)))
+    T = 1.5
+    res = simulate(sy, EXC, Exact(), t_span=T, rtol=1e-12, atol=1e-15)
+    assert res.settings["propagation"] == "numerical" and res.stats.n_events >= 4
+    pieces = _reference_exact(T, force)
+    g = ~res.is_event
+    ref = np.array([next(fn(tt) for a, b, fn in pieces if a <= tt <= b) for tt in res.t[g]])
+    assert np.abs(res.q[g, 0] - ref).max() <= 1e-8
+    st = res.mode[:, 0] == 0
+    assert st.any() and np.all(res.vrel[st, 0] == 0.0)  # true stick
+    assert np.all(np.abs(res.Ff[st, 0]) <= FS * (1 + 1e-9))
+    sl = ~st & ~res.is_event
+    np.testing.assert_allclose(res.Ff[sl, 0], law.slip_force(res.vrel[sl, 0]), rtol=1e-9)
+    # leaving rest it exerts the law's magnitude of its direction, not the static limit
+    at0 = ~st & res.is_event & (np.abs(res.vrel[:, 0]) < 1e-12)
+    assert at0.any()
+    s0 = res.mode[at0, 0]
+    np.testing.assert_allclose(res.Ff[at0, 0], law.slip_force(s0 * 1e-300), rtol=1e-12)
+    assert abs(res.energy_balance()["relative"]) < 1e-4  # (the trapezoid over 1 ms rows)
+    ka = simulate(sy, EXC, Karnopp(1e-7), t_span=T, rtol=1e-10, atol=1e-13)
+    assert np.abs(np.interp(res.t[g], ka.t, ka.q[:, 0]) - res.q[g, 0]).max() < 1e-5
+
+
+def test_exact_caps_a_learned_law_at_the_static_limit():
+    """Pushing, the law leaves rest at 781 N, above a 700 N static limit: Exact caps its slip
+    force at the limit (breakaway at the limit then has a consistent slip mode), checked
+    against the reference with the capped force."""
+    law = _learned_law()
+    sy = System(bodies=(Body("m", M),), elements=(
+        Spring("k", BodyPoint("m"), TrackPoint(), K),
+        FrictionElement("f", BodyPoint("m"), TrackPoint(), 700.0, FK, slip_law=law)))
+    res = simulate(sy, EXC, Exact(), t_span=1.0, rtol=1e-12, atol=1e-15)
+    capped = ~res.is_event & (res.mode[:, 0] != 0) & (
+        np.abs(law.slip_force(res.vrel[:, 0])) > 700.0)
+    assert capped.any()
+    np.testing.assert_allclose(np.abs(res.Ff[capped, 0]), 700.0, rtol=1e-12)
+
+    def force(vr, s):
+        return s * min(abs(float(law.slip_force(np.array([s * max(abs(vr), 1e-300)]))[0])),
+                       700.0)
+
+    pieces = _reference_exact(1.0, force, fs=700.0)
+    g = ~res.is_event
+    ref = np.array([next(fn(tt) for a, b, fn in pieces if a <= tt <= b) for tt in res.t[g]])
+    assert np.abs(res.q[g, 0] - ref).max() <= 1e-8

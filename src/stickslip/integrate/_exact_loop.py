@@ -167,10 +167,10 @@ def _solve(kind, em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells, 
 
     # ---- start: every element decided from the state, those at rest jointly ---------------
     t = t0
-    fill_z(t, y, n2, ki, z, em)
     for j in range(m):
         fired[j] = FIRED_START
         mode[j] = STICK
+    fill_z(t, y, n2, ki, z, em, mode)
     if select_modes(z, mode, fired, em, mode_new, fb, ib, Gw, Fw, aw) < 0:
         status = BOX_FAILED
     counters[C_SEL] += 1
@@ -230,7 +230,7 @@ def _solve(kind, em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells, 
         if record:
             _put_row(ts, ys, ms, isev, nrow, t, y, mode, n2, m, True)
             nrow += 1
-        fill_z(t, y, n2, ki, z, em)
+        fill_z(t, y, n2, ki, z, em, mode)
         # a normal force that only touches zero is no lift-off, and one that only touches
         # zero from below no re-contact: judged by its slope in the mode before the event
         for j in range(m):

@@ -44,11 +44,11 @@ def exact_rows(em, ki, ts, ys, modes):
     prev = np.zeros(max(m, 1), np.int8)
     slot = -1
     for row in range(N):
-        fill_z(ts[row], ys[row], n2, ki, z, em)
         same = slot >= 0
         for j in range(m):
             mode[j] = modes[row, j]
             same = same and mode[j] == prev[j]
+        fill_z(ts[row], ys[row], n2, ki, z, em, mode)
         if not same:  # modes hold over many rows: look the mode up only when it changes
             slot, found = find_slot(mode, m, mc)
             if not found:
@@ -182,7 +182,7 @@ def exact_works(em, ki, ci, ts, ys, modes, t_span, gl_x, gl_w):
                     for k in range(nsw):
                         v += cc.Pi[slot, i, k] * sn[k]
                     yq[i] = v
-                fill_z(tq, yq, n2, ki, z, em)
+                fill_z(tq, yq, n2, ki, z, em, mode)
                 _powers(em, z, slot, mc.F, mode, pw)
                 for c_ in range(3):
                     works[row + 1, c_] += 0.5 * h * gl_w[q] * pw[c_]
@@ -218,7 +218,7 @@ def row_works(em, ki, ts, ys, modes):
         slot, found = find_slot(mode, m, mc)
         if not found:
             build_mode(mode, em, slot, mc)
-        fill_z(ts[row], ys[row], n2, ki, z, em)
+        fill_z(ts[row], ys[row], n2, ki, z, em, mode)
         _powers(em, z, slot, mc.F, mode, pw)
         if row > 0:
             h = ts[row] - ts[row - 1]

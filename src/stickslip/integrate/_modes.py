@@ -27,6 +27,7 @@ from numba import njit
 
 from ._box import box_solve
 from ._inputs import input_eval
+from ._laws import learned_magnitude
 from ._linalg import solve_multi, weighted_pinv
 
 STICK = 0
@@ -96,38 +97,76 @@ def new_mode_cache(n, m, nz, slots):
 
 
 @njit(cache=True, inline="always")
-def fill_z(t, y, n2, ki, z, em):
-    """``z = [y, u, u', u'', (E), 1]`` at time t (E: `slip_columns`)."""
+def fill_z(t, y, n2, ki, z, em, mode):
+    """``z = [y, u, u', u'', (E), 1]`` at time t in ``mode`` (E: `slip_columns`)."""
     for i in range(n2):
         z[i] = y[i]
     input_eval(ki.om, ki.Om, ki.knots, ki.coef, ki.delays, t, z, n2)
     z[z.size - 1] = 1.0
-    slip_columns(em, z)
+    slip_columns(em, z, mode)
 
 
 @njit(cache=True)
-def slip_columns(em, z):
-    """With Stribeck or viscous slip laws (``em.vd``): each element's slip-force excess over
-    its Coulomb level, ``E_j = (mu_s - mu_k) exp(-|v_j / vs_j|^delta_j) N_j + viscous_j |v_j|``,
-    into its column of z (``Lk`` adds it to the kinetic force, so a slipping element's force is
-    ``s_j (mu_k N_j + E_j)``, which is ``mu_s N_j`` at rest; ``em.sl``: rows vs, delta,
-    viscous, mu_s, mu_k)."""
+def slip_excess(em, j, v, N, s):
+    """Element j's slip-force excess over its Coulomb level ``mu_k N`` at relative velocity v
+    and normal force N (1 for a constant element), slipping in direction s (+-1): Stribeck's
+    ``(mu_s - mu_k) exp(-|v / vs|^delta) N + viscous |v|``, or a learned law's magnitude (which
+    may differ between directions), capped at the static limit ``mu_s``, less ``mu_k``, times
+    N. The cap: a slip force above the breakaway force would push an element that just broke
+    away at its limit straight back (no mode is consistent there); a law fitted to noisy loops
+    may exceed the limit by its noise as v -> 0. ``em.sl``: the kernels' slip-law table
+    (`System._slip_table`) with rows mu_s and mu_k (N for a constant element) below."""
+    sl = em.sl
+    nr = sl.shape[0]
+    fs = sl[nr - 2, j]
+    fk = sl[nr - 1, j]
+    av = abs(v)
+    if sl[3, j] > 0.0:
+        return (min(learned_magnitude(sl, j, av, s), fs) - fk) * max(N, 0.0)
+    e = sl[2, j] * av
+    if sl[0, j] > 0.0:
+        e += (fs - fk) * math.exp(-(av / sl[0, j]) ** sl[1, j]) * max(N, 0.0)
+    return e
+
+
+@njit(cache=True)
+def slip_columns(em, z, mode):
+    """With nonlinear slip laws (Stribeck, viscous, learned: ``em.vd``): each element's
+    slip-force excess over its Coulomb level, `slip_excess`, into its column of z (``Lk``
+    adds it to the kinetic force, so a slipping element's force is ``s_j (mu_k N_j + E_j)``;
+    a Stribeck element's is ``mu_s N_j`` at rest). The direction s_j is the mode's for a
+    slipping element (at rest when it breaks away), else its velocity's sign."""
     if em.vd == 0:
         return
     m = em.m
     nz = z.size
     e0 = nz - 1 - m
     for j in range(m):
-        v = 0.0
-        N = em.Nz[j, nz - 1]
-        for k in range(e0):
-            v += em.Gz[j, k] * z[k]
-            N += em.Nz[j, k] * z[k]
-        e = em.sl[2, j] * abs(v)
-        if em.sl[0, j] > 0.0:
-            e += (em.sl[3, j] - em.sl[4, j]) * math.exp(-(abs(v) / em.sl[0, j]) ** em.sl[1, j]
-                                                          ) * max(N, 0.0)
-        z[e0 + j] = e
+        v, N = _velocity_normal(em, j, z, e0)
+        s = mode[j] if (mode[j] == 1 or mode[j] == -1) else (1.0 if v >= 0.0 else -1.0)
+        z[e0 + j] = slip_excess(em, j, v, N, s)
+
+
+@njit(cache=True, inline="always")
+def _velocity_normal(em, j, z, e0):
+    v = 0.0
+    N = em.Nz[j, z.size - 1]
+    for k in range(e0):
+        v += em.Gz[j, k] * z[k]
+        N += em.Nz[j, k] * z[k]
+    return v, N
+
+
+@njit(cache=True)
+def kinetic_force(em, j, z, s):
+    """Element j's slip-force magnitude at z when it slips in direction s (the ``Lk`` row; with
+    nonlinear slip laws its E column taken for that direction: a learned law's may differ)."""
+    f = rowdot(em.Lk, j, z)
+    if em.vd != 0:
+        e0 = z.size - 1 - em.m
+        v, N = _velocity_normal(em, j, z, e0)
+        f += slip_excess(em, j, v, N, s) - z[e0 + j]
+    return max(f, 0.0)
 
 
 @njit(cache=True, inline="always")
@@ -366,7 +405,7 @@ def select_modes(z, mode_old, fired, em, mode_new, fb, ib, Gw, Fw, aw):
             if mode_new[j] == STICK or mode_new[j] == LIFTED:
                 Fw[j] = 0.0
             else:
-                Fw[j] = mode_new[j] * max(rowdot(em.Lk, j, z), 0.0)
+                Fw[j] = mode_new[j] * kinetic_force(em, j, z, mode_new[j])
         cmax = 0.0
         for j in range(m):
             if mode_new[j] == STICK:

@@ -61,19 +61,19 @@ def new_workspace(n2, nst, ne, tab, r):
 
 
 @njit(cache=True, inline="always")
-def _z(t, tp, y, n2, ki, z, em):
+def _z(t, tp, y, n2, ki, z, em, mode):
     """z at t, the input's pieces those in force at ``tp`` (the step's start); with
     nonlinear slip laws, their columns (`_modes.slip_columns`)."""
     for i in range(n2):
         z[i] = y[i]
     input_eval_piece(ki.om, ki.Om, ki.knots, ki.coef, ki.delays, t, tp, z, n2)
     z[z.size - 1] = 1.0
-    slip_columns(em, z)
+    slip_columns(em, z, mode)
 
 
 @njit(cache=True)
-def _rhs(t, tp, y, slot, Acc, n, ki, z, out, row, em):
-    _z(t, tp, y, 2 * n, ki, z, em)
+def _rhs(t, tp, y, slot, Acc, n, ki, z, out, row, em, mode):
+    _z(t, tp, y, 2 * n, ki, z, em, mode)
     for i in range(n):
         out[row, i] = y[n + i]
         s = 0.0
@@ -98,8 +98,8 @@ def _dense(Fd, y_old, sig, out):
 
 
 @njit(cache=True)
-def _g(t, tp, y, slot, e, Ev, n2, ki, z, em):
-    _z(t, tp, y, n2, ki, z, em)
+def _g(t, tp, y, slot, e, Ev, n2, ki, z, em, mode):
+    _z(t, tp, y, n2, ki, z, em, mode)
     s = 0.0
     for k in range(z.size):
         s += Ev[slot, e, k] * z[k]
@@ -107,16 +107,16 @@ def _g(t, tp, y, slot, e, Ev, n2, ki, z, em):
 
 
 @njit(cache=True)
-def _gd(Fd, yold, t, h, sig, slot, e, Ev, n2, ki, z, em, w, deflate):
+def _gd(Fd, yold, t, h, sig, slot, e, Ev, n2, ki, z, em, mode, w, deflate):
     """Event function e on the dense output at the step fraction sig (divided by sig when
     deflated)."""
     _dense(Fd, yold, sig, w)
-    v = _g(t + sig * h, t, w, slot, e, Ev, n2, ki, z, em)
+    v = _g(t + sig * h, t, w, slot, e, Ev, n2, ki, z, em, mode)
     return v / sig if deflate else v
 
 
 @njit(cache=True)
-def _root(Fd, yold, t, h, slot, e, Ev, n2, ki, z, em, w, deflate, lo, hi, flo, fhi):
+def _root(Fd, yold, t, h, slot, e, Ev, n2, ki, z, em, mode, w, deflate, lo, hi, flo, fhi):
     """Root in [lo, hi] (``flo > 0 >= fhi``): regula falsi (Illinois), bisection safeguard,
     to 1e-14 s."""
     side = 0
@@ -126,7 +126,7 @@ def _root(Fd, yold, t, h, slot, e, Ev, n2, ki, z, em, w, deflate, lo, hi, flo, f
         s = hi - fhi * (hi - lo) / (fhi - flo) if fhi != flo else 0.5 * (lo + hi)
         if not (lo < s < hi):
             s = 0.5 * (lo + hi)
-        f = _gd(Fd, yold, t, h, s, slot, e, Ev, n2, ki, z, em, w, deflate)
+        f = _gd(Fd, yold, t, h, s, slot, e, Ev, n2, ki, z, em, mode, w, deflate)
         if f > 0.0:
             lo = s
             flo = f
@@ -178,7 +178,7 @@ def at_knot(em, ki, tl, t, y, mode, slot, ne, mc, nw, z, za, fire, torn):
     Ev = mc.Ev
     ga, gtol, du = nw.ga, nw.gtol, nw.du
     jumped = knot_slope_jumps(ki, tl, t, du)
-    _z(t, t, y, n2, ki, z, em)
+    _z(t, t, y, n2, ki, z, em, mode)
     ev = False
     if jumped:
         for j in range(em.m):
@@ -228,14 +228,14 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
     for e in range(ne):
         v = 0.0
         sc = 0.0
-        _z(t, t, y, n2, ki, z, em)
+        _z(t, t, y, n2, ki, z, em, mode)
         for k in range(z.size):
             v += Ev[slot, e, k] * z[k]
             sc += abs(Ev[slot, e, k] * z[k])
         ga[e] = v
         gtol[e] = 64.0 * 2.220446049250313e-16 * sc + 1e-300
         za[e] = 2 if kz[e] else (1 if abs(v) <= gtol[e] else 0)
-    _rhs(t, t, y, slot, Acc, n, ki, z, K, 0, em)
+    _rhs(t, t, y, slot, Acc, n, ki, z, K, 0, em, mode)
     counters[2] += 1
     # scipy select_initial_step
     d0 = 0.0
@@ -249,7 +249,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
     h0 = initial_step_h0(d0, d1, t1 - t)
     for i in range(n2):
         ytmp[i] = y[i] + h0 * K[0, i]
-    _rhs(t + h0, t, ytmp, slot, Acc, n, ki, z, K, 1, em)
+    _rhs(t + h0, t, ytmp, slot, Acc, n, ki, z, K, 1, em, mode)
     counters[2] += 1
     d2 = 0.0
     for i in range(n2):
@@ -294,13 +294,13 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
                     for j in range(s):
                         acc += RA[s, j] * K[j, i]
                     ytmp[i] = y[i] + h * acc
-                _rhs(t + RC[s] * h, t, ytmp, slot, Acc, n, ki, z, K, s, em)
+                _rhs(t + RC[s] * h, t, ytmp, slot, Acc, n, ki, z, K, s, em, mode)
             for i in range(n2):
                 acc = 0.0
                 for j in range(nst):
                     acc += RB[j] * K[j, i]
                 ynew[i] = y[i] + h * acc
-            _rhs(t + h, t, ynew, slot, Acc, n, ki, z, K, nst, em)
+            _rhs(t + h, t, ynew, slot, Acc, n, ki, z, K, nst, em, mode)
             counters[2] += nst
             e5 = 0.0
             e3 = 0.0
@@ -332,7 +332,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
                 for j in range(s):
                     acc += RA[s, j] * K[j, i]
                 ytmp[i] = y[i] + h * acc
-            _rhs(t + RC[s] * h, t, ytmp, slot, Acc, n, ki, z, K, s, em)
+            _rhs(t + RC[s] * h, t, ytmp, slot, Acc, n, ki, z, K, s, em, mode)
         counters[2] += RA.shape[0] - nst - 1
         for i in range(n2):
             yold[i] = y[i]
@@ -354,8 +354,8 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
             # above its tolerance -- numerical samples cannot resolve a deflated root
             smp[e, 0] = ga[e]
             for q in range(1, 9):
-                smp[e, q] = _gd(Fd, yold, t, h, q / 8.0, slot, e, Ev, n2, ki, z, em, wtmp,
-                                False)
+                smp[e, q] = _gd(Fd, yold, t, h, q / 8.0, slot, e, Ev, n2, ki, z, em, mode,
+                                wtmp, False)
             for q in range(1, 9):
                 if za[e] > 0:
                     if smp[e, q] > gtol[e]:
@@ -368,7 +368,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
                         break
                     continue
                 if smp[e, q] <= 0.0:
-                    rt = _root(Fd, yold, t, h, slot, e, Ev, n2, ki, z, em, wtmp, False,
+                    rt = _root(Fd, yold, t, h, slot, e, Ev, n2, ki, z, em, mode, wtmp, False,
                                (q - 1) / 8.0, q / 8.0, smp[e, q - 1], smp[e, q])
                     if sig < 0.0 or rt < sig:
                         sig = rt
@@ -393,8 +393,10 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
                     fmin = smp[e, qm]
                     smin = qm / 8.0
                     for _ in range(60):
-                        fc = _gd(Fd, yold, t, h, c_, slot, e, Ev, n2, ki, z, em, wtmp, False)
-                        fd_ = _gd(Fd, yold, t, h, d_, slot, e, Ev, n2, ki, z, em, wtmp, False)
+                        fc = _gd(Fd, yold, t, h, c_, slot, e, Ev, n2, ki, z, em, mode, wtmp,
+                                 False)
+                        fd_ = _gd(Fd, yold, t, h, d_, slot, e, Ev, n2, ki, z, em, mode, wtmp,
+                                  False)
                         if fc < fd_:
                             b_ = d_
                             if fc < fmin:
@@ -410,7 +412,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
                         c_ = b_ - gr * (b_ - a_)
                         d_ = a_ + gr * (b_ - a_)
                     if fmin <= 0.0:
-                        rt = _root(Fd, yold, t, h, slot, e, Ev, n2, ki, z, em, wtmp, False,
+                        rt = _root(Fd, yold, t, h, slot, e, Ev, n2, ki, z, em, mode, wtmp, False,
                                    (qm - 1) / 8.0, smin, smp[e, qm - 1], fmin)
                         if sig < 0.0 or rt < sig:
                             sig = rt
@@ -450,15 +452,15 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
                 if at_knot(em, ki, tl, t, y, mode, slot, ne, mc, nw, z, za, fire, torn):
                     counters[0] = n_steps
                     return SUCCESS, t, nrow, kg, True
-                _rhs(t, t, y, slot, Acc, n, ki, z, K, 0, em)
+                _rhs(t, t, y, slot, Acc, n, ki, z, K, 0, em, mode)
                 counters[2] += 1
             if stuck:
                 # back onto g_S = 0 (the integrator drifts off at its tolerance), and f again
-                _z(t, t, y, n2, ki, z, em)
+                _z(t, t, y, n2, ki, z, em, mode)
                 project(z, slot, mode, em, Gi, gw)
                 for i in range(n2):
                     y[i] = z[i]
-                _rhs(t, t, y, slot, Acc, n, ki, z, K, 0, em)
+                _rhs(t, t, y, slot, Acc, n, ki, z, K, 0, em, mode)
                 counters[2] += 1
             continue
         # an event at te: the state, and the functions firing with it (within 1e-11 s)
@@ -469,8 +471,8 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
             _dense(Fd, yold, sig, wtmp)
         s2 = min(1.0, sig + 1e-11 / h)
         for e in range(ne):
-            v = _g(te, t, wtmp, slot, e, Ev, n2, ki, z, em)
-            v2 = _gd(Fd, yold, t, h, s2, slot, e, Ev, n2, ki, z, em, ytmp, False)
+            v = _g(te, t, wtmp, slot, e, Ev, n2, ki, z, em, mode)
+            v2 = _gd(Fd, yold, t, h, s2, slot, e, Ev, n2, ki, z, em, mode, ytmp, False)
             tol = 1e3 * gtol[e]
             fire[e] = e == estar or ((v <= tol or v2 <= 0.0) if za[e] == 0 else v < -tol)
         for i in range(n2):

@@ -28,6 +28,7 @@ from numba import njit
 from ..codes import MAX_STEPS, STEP_TOO_SMALL, SUCCESS
 from ._box import box_solve
 from ._inputs import input_eval
+from ._laws import learned_magnitude
 from .contracts import RKRun, Rows
 
 REGULARIZED = 0  # compile-time treatment codes of the RK specializations below
@@ -73,15 +74,9 @@ def _slip(fk, fs, sl, j, v):
     viscous term) at relative velocity v, signed: Coulomb's ``fk sign(v)``, Stribeck's
     ``sign(v) (fk + (fs - fk) exp(-|v/vs|^delta))``, or a learned law's network (``sl``: the
     slip-law table, `System._slip_table`)."""
-    H = int(sl[3, j])
-    if H > 0:  # F = s f_scale (w2 . tanh(wv |v| / v_scale + ws s + b1) + b2), s = sign(v)
+    if sl[3, j] > 0:  # F = s f_scale (w2 . tanh(wv |v| / v_scale + ws s + b1) + b2), s = sign(v)
         s = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
-        x = abs(v) / sl[4, j]
-        acc = sl[6, j]
-        for k in range(H):
-            acc += sl[7 + 3 * H + k, j] * math.tanh(
-                sl[7 + k, j] * x + sl[7 + H + k, j] * s + sl[7 + 2 * H + k, j])
-        return s * sl[5, j] * acc
+        return s * learned_magnitude(sl, j, abs(v), s)
     mag = fk[j]
     if sl[0, j] > 0.0:
         mag += (fs[j] - fk[j]) * math.exp(-(abs(v) / sl[0, j]) ** sl[1, j])

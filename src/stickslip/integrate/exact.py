@@ -45,15 +45,11 @@ def solve(system, excitation, treatment, s) -> RunOutput:
     (with ``record=False`` only the first and last rows); ``h`` is NaN throughout (the rows
     are not steps), ``is_event`` marks event rows.
     """
-    if system.learned.any():
-        raise ModelError(
-            f"friction element {system.friction_names[int(np.argmax(system.learned))]!r} has a "
-            "learned slip law, which Exact does not propagate: use Karnopp or Regularized.")
     nonlinear = _velocity_dependent(system)
     if nonlinear and treatment.propagation == "expm":
         raise ModelError(
-            f"friction element {nonlinear[0]!r} has a Stribeck or viscous slip law: its slip "
-            "modes are nonlinear, without a closed form; use Exact() or "
+            f"friction element {nonlinear[0]!r} has a Stribeck, viscous or learned slip law: "
+            "its slip modes are nonlinear, without a closed form; use Exact() or "
             "Exact(propagation='numerical').")
     # a nonlinear slip mode is propagated numerically (DOP853, root finding on its dense
     # output); stick stays set-valued and the events exact to the integrator's tolerance
@@ -147,7 +143,7 @@ def exact_model(system) -> ExactModel:
     Lk = km.fk[:, None] * Nz
     if vd:
         Lk[:, base_z:base_z + m] += np.eye(m)  # the slipping force fk N + E
-    sl = np.vstack([km.sl[:3], km.fs[None, :], km.fk[None, :]]).reshape(5, m)
+    sl = np.vstack([km.sl, km.fs[None, :], km.fk[None, :]])  # (`_modes.slip_excess`)
     # dependent elements share their force in proportion to their limits at equilibrium
     wgt = np.maximum(system.fs_max, 1e-12 * max(float(system.fs_max.max(initial=0.0)), 1e-300))
     return ExactModel(
@@ -159,9 +155,11 @@ def exact_model(system) -> ExactModel:
 
 
 def _velocity_dependent(system) -> list[str]:
-    """The friction elements whose slip force depends on their velocity (Stribeck, viscous)."""
-    return [nm for nm, vs, vi in zip(system.friction_names, system.v_stribeck,
-                                     system.friction_viscous) if vs > 0 or vi > 0]
+    """The friction elements whose slip force depends on their velocity (Stribeck, viscous,
+    learned)."""
+    return [nm for nm, vs, vi, ln in zip(system.friction_names, system.v_stribeck,
+                                         system.friction_viscous, system.learned)
+            if vs > 0 or vi > 0 or ln]
 
 
 def closed_input(ki, r) -> ClosedInput:

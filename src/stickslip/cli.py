@@ -80,7 +80,8 @@ _VEHICLE_OPTIONS = [
                  help="A vehicle preset instead of the seed's 2-DOF model (its wheelsets see "
                       "the track s/V apart); its parameters through --speed and --param."),
     click.option("--speed", type=float, default=None,
-                 help="Running speed V in m/s of --vehicle [default: the preset's]."),
+                 help="Running speed V in m/s of --vehicle [default: the preset's], or of a "
+                      "--system file that places its inputs in m (input_positions)."),
     click.option("--param", "vparams", type=_Setting(), multiple=True,
                  help="A --vehicle preset parameter, NAME=VALUE (repeatable), e.g. "
                       "primary=friction or load=empty."),
@@ -94,12 +95,12 @@ _VEHICLE_OPTIONS = [
 def _vehicle(vehicle, speed, vparams, system_file=None):
     """The --vehicle preset's or the --system file's System (None: the seed's model)."""
     if system_file is not None:
-        if vehicle is not None or speed is not None or vparams:
-            raise ModelError("`--system FILE` gives the whole model: drop --vehicle, --speed "
-                             "and --param (edit the file instead).")
+        if vehicle is not None or vparams:
+            raise ModelError("`--system FILE` gives the whole model: drop --vehicle and "
+                             "--param (edit the file instead).")
         from .model.system import System
 
-        return System.from_file(system_file)
+        return System.from_file(system_file, speed)
     if vehicle is None:
         if speed is not None or vparams:
             raise ModelError("`--speed` and `--param` set a --vehicle preset: give --vehicle "
@@ -118,8 +119,13 @@ def cli() -> None:
 @click.option("--treatment", required=True, type=click.Choice(list(TREATMENTS)),
               help="Friction treatment: the seed's continuous tanh law, its Karnopp switch "
                    "model, or exact event-driven Coulomb friction.")
-@click.option("--amplitude", required=True, type=float, help="Track amplitude A in m (seed: 0.002 or 0.02).")
-@click.option("--omega", required=True, type=float, help="Track angular frequency in rad/s (seed: 1-100).")
+@click.option("--amplitude", default=None, type=float, help="Track amplitude A in m (seed: 0.002 or 0.02).")
+@click.option("--omega", default=None, type=float, help="Track angular frequency in rad/s (seed: 1-100).")
+@click.option("--track", "track_file", default=None, metavar="FILE",
+              type=click.Path(dir_okay=False),
+              help="A track file (*.toml: random irregularity, defects, measured profile) "
+                   "instead of the sine (--amplitude, --omega), run at --speed (or the file's "
+                   "speed) from the static equilibrium on it.")
 @click.option("--t-end", required=True, type=float, help="End time in s (start at 0, from rest).")
 @click.option("--rtol", default=1e-8, show_default=True, type=float, help="Relative tolerance (seed: RelTol 1e-8).")
 @click.option("--atol", default=None, type=float,
@@ -143,10 +149,11 @@ def cli() -> None:
 @click.option("--summary", type=click.Path(dir_okay=False), default=None,
               help="Optional JSON summary (counters, stick fractions, maxima, energy balance).")
 @click.pass_context
-def simulate(ctx, treatment, amplitude, omega, t_end, rtol, atol, eta, C, integrator, dt_out,
-             max_steps, m1, m2, k1, k2, fs_max1, fs_max2, vehicle, speed, vparams, system_file,
-             out, summary) -> None:
-    """Simulate the seed's 2-DOF bogie + carbody (or a --vehicle) on a sinusoidal track.
+def simulate(ctx, treatment, amplitude, omega, track_file, t_end, rtol, atol, eta, C,
+             integrator, dt_out, max_steps, m1, m2, k1, k2, fs_max1, fs_max2, vehicle, speed,
+             vparams, system_file, out, summary) -> None:
+    """Simulate the seed's 2-DOF bogie + carbody (or a --vehicle, or a --system file) on a
+    sinusoidal track (or a --track file).
 
     Example: stickslip simulate --treatment karnopp --amplitude 0.02 --omega 5 --t-end 10
     --out run.csv --summary run.json
@@ -158,9 +165,16 @@ def simulate(ctx, treatment, amplitude, omega, t_end, rtol, atol, eta, C, integr
     from .treatments import make_treatment
 
     # validate here too, so that each message names the command-line option
-    check_finite("--amplitude", amplitude, "the track amplitude A in m")
+    if track_file is None:
+        for flag, val in (("--amplitude", amplitude), ("--omega", omega)):
+            if val is None:
+                raise ModelError(f"`{flag}` is missing: give the sine track (--amplitude and "
+                                 "--omega) or a --track file.")
+        check_finite("--amplitude", amplitude, "the track amplitude A in m")
+        check_positive("--omega", omega, "the track angular frequency in rad/s")
+    elif amplitude is not None or omega is not None:
+        raise ModelError("`--track FILE` gives the track: drop --amplitude and --omega.")
     for flag, val, meaning in (
-        ("--omega", omega, "the track angular frequency in rad/s"),
         ("--t-end", t_end, "the end time in s"),
         ("--rtol", rtol, "the relative tolerance"),
         *([("--atol", atol, "the absolute tolerance")] if atol is not None else []),
@@ -185,8 +199,24 @@ def simulate(ctx, treatment, amplitude, omega, t_end, rtol, atol, eta, C, integr
                 ctx.get_parameter_source(flag) != click.core.ParameterSource.DEFAULT:
             raise ModelError(f"`{_flag(flag)}` is a parameter of --treatment {owner}; "
                              f"--treatment {treatment} does not use it.")
-    system = _vehicle(vehicle, speed, vparams, system_file)
+    excitation, start = Harmonic(amplitude, omega) if track_file is None else None, {}
+    if track_file is not None:
+        from .track import at_speed
+        from .track_files import read_track
+
+        tf = read_track(track_file)
+        speed = speed if speed is not None else tf.speed
+        if speed is None:
+            raise ModelError(f"the track file {track_file} gives no `speed`: give --speed "
+                             "(m/s).")
+        check_positive("--speed", speed, "the running speed in m/s")
+        excitation = at_speed(tf.profile, speed)
+    system = _vehicle(vehicle, speed if (vehicle or system_file) else None, vparams,
+                      system_file)
     if system is None:
+        if speed is not None and track_file is None:
+            raise ModelError("`--speed` sets a --vehicle, a --system file with "
+                             "input_positions or a --track file's speed.")
         system = seed_2dof(m1=m1, m2=m2, k1=k1, k2=k2, fs_max1=fs_max1, fs_max2=fs_max2)
     else:
         seed_flags = [_flag(n) for n in ("m1", "m2", "k1", "k2", "fs_max1", "fs_max2")
@@ -195,10 +225,15 @@ def simulate(ctx, treatment, amplitude, omega, t_end, rtol, atol, eta, C, integr
             other = f"--system {system_file}" if system_file else f"--vehicle {vehicle}"
             raise ModelError(f"`{seed_flags[0]}` sets the seed's 2-DOF model, not {other}: "
                              "set the model's parameters there.")
+    if track_file is not None:
+        from .track import static_start
+
+        q0, v0 = static_start(system, excitation)
+        start = {"q0": q0, "v0": v0}
     tr = make_treatment(treatment, {"C": C, "eta": eta, "dt_out": dt_out})
     try:
-        res = run(system, Harmonic(amplitude, omega), tr, t_span=t_end, rtol=rtol, atol=atol,
-                  integrator=integrator, max_steps=max_steps)
+        res = run(system, excitation, tr, t_span=t_end, rtol=rtol, atol=atol,
+                  integrator=integrator, max_steps=max_steps, **start)
         failure = None
     except SolverError as exc:  # keep what was computed: write it, then fail
         res, failure = exc.result, exc
@@ -364,10 +399,18 @@ _ENGINE_OPTIONS = [
 @click.option("--preset-param", "vparams", type=_Setting(), multiple=True,
               help="A fixed --vehicle preset parameter, NAME=VALUE (repeatable), e.g. "
                    "damping=constant.")
+@click.option("--system", "system_file", default=None, metavar="FILE",
+              type=click.Path(dir_okay=False),
+              help="Sweep a TOML model file's structure (System.to_file writes one); a file "
+                   "with input_positions needs the speed, fixed (--speed) or swept "
+                   "(--param speed=...).")
+@click.option("--speed", type=float, default=None,
+              help="Running speed in m/s of a --system file with input_positions.")
 @_with(_ENGINE_OPTIONS)
 def sweep(amplitudes, omega_min, omega_max, n_omega, grid, treatments, t_end, rtol, atol,
           integrator, eta, C, max_steps, params, no_record, repeat, min_time, batch_size,
-          fresh, out, vehicle, vparams, workers, scheduler, dask_workers, quiet) -> None:
+          fresh, out, vehicle, vparams, system_file, speed, workers, scheduler, dask_workers,
+          quiet) -> None:
     """Sweep frequency x amplitude x treatment (x any --param) and write an xarray dataset.
 
     Example: stickslip sweep --amplitudes 0.002,0.02 --omega-min 1 --omega-max 100
@@ -397,7 +440,21 @@ def sweep(amplitudes, omega_min, omega_max, n_omega, grid, treatments, t_end, rt
                                ("atol", atol), ("integrator", integrator),
                                ("max_steps", max_steps)) if k not in axes}
     extra = {}
-    if vehicle is not None:
+    if system_file is not None:
+        from .model.files import file_factory
+
+        if vehicle is not None or vparams:
+            raise ModelError("`--system FILE` gives the whole model: drop --vehicle and "
+                             "--preset-param (edit the file instead).")
+        extra["system"] = file_factory(system_file)
+        if speed is not None:
+            if "speed" in axes:
+                raise ModelError("`--speed` and `--param speed=...`: give one.")
+            fixed["speed"] = speed
+    elif speed is not None:
+        raise ModelError("`--speed` is the speed of a --system file; a --vehicle's speed is "
+                         "a --preset-param (or a --param axis).")
+    elif vehicle is not None:
         from .model.vehicles import VEHICLES
 
         vehicle_system(vehicle, None, dict(vparams))  # the names and values checked once
@@ -518,12 +575,17 @@ class _Speeds(click.ParamType):
 
 
 @cli.command()
-@click.option("--vehicle", required=True, type=click.Choice(list(VEHICLE_NAMES)),
-              help="The vehicle preset.")
+@click.option("--vehicle", default=None, type=click.Choice(list(VEHICLE_NAMES)),
+              help="The vehicle preset (or --system).")
+@click.option("--system", "system_file", default=None, metavar="FILE",
+              type=click.Path(dir_okay=False),
+              help="A TOML model file instead of --vehicle: inputs placed in m "
+                   "(input_positions), a body named carbody.")
 @click.option("--param", "vparams", type=_Setting(), multiple=True,
               help="A preset parameter, NAME=VALUE (repeatable), e.g. secondary=friction.")
 @click.option("--track", default="fra:4", show_default=True,
-              help="Track PSD: fra:1 ... fra:6, erri:low or erri:high.")
+              help="Track PSD (fra:1 ... fra:6, erri:low or erri:high) or a track file "
+                   "(*.toml: random irregularity, defects, measured profile).")
 @click.option("--speeds", type=_Speeds(), default="10:50:5", show_default=True,
               help="Speeds in m/s: LO:HI:N or a comma-separated list.")
 @click.option("--distance", type=float, default=1000.0, show_default=True,
@@ -543,8 +605,9 @@ class _Speeds(click.ParamType):
 @click.option("--quiet", is_flag=True, help="No progress bar on stderr.")
 @click.option("--out", required=True, type=click.Path(file_okay=False),
               help="Output directory: ride.nc, ride.png, report.md.")
-def ride(vehicle, vparams, track, speeds, distance, treatment, seed, harmonics, wavelengths,
-         viscous, workers, quiet, out) -> None:
+@click.pass_context
+def ride(ctx, vehicle, system_file, vparams, track, speeds, distance, treatment, seed,
+         harmonics, wavelengths, viscous, workers, quiet, out) -> None:
     """A vehicle on a random track at several speeds: comfort and damper figures.
 
     Example: stickslip ride --vehicle manchester --param primary=friction
@@ -559,7 +622,15 @@ def ride(vehicle, vparams, track, speeds, distance, treatment, seed, harmonics, 
     if len(wavelengths) != 2:
         raise ModelError(f"`--wavelengths` ({wavelengths}) must be two numbers: the shortest "
                          "and the longest wavelength in m.")
-    ds = run(vehicle, track=track, speeds=speeds, distance=distance, treatment=treatment,
+    from .track_files import is_track_file
+
+    if is_track_file(track):
+        given = [_flag(n) for n in ("seed", "harmonics", "wavelengths")
+                 if ctx.get_parameter_source(n) != click.core.ParameterSource.DEFAULT]
+        if given:
+            raise ModelError(f"`{given[0]}` sets a PSD track's realization; the track file "
+                             f"{track} gives its own ([random] seed, harmonics, wavelengths).")
+    ds = run(vehicle, system=system_file, track=track, speeds=speeds, distance=distance, treatment=treatment,
              seed=seed, wavelengths=tuple(wavelengths), harmonics=harmonics,
              params=dict(vparams), viscous=viscous, workers=workers, out=out,
              progress=not quiet)

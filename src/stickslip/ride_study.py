@@ -9,6 +9,12 @@ the run is shorter than one 5-s window) and the peak acceleration; per friction 
 fraction, dissipated energy and stick-slip cycles; and the solve's wall time and events. With
 ``viscous=True`` (a preset with viscous dampers: the Manchester vehicle) the viscous-damped
 variant runs beside it.
+
+The vehicle is a preset (``vehicle``) or a model file (``system``: a TOML file that places its
+inputs in m, ``input_positions``, so that each speed gives its delays; a body named
+``carbody``). The track is a PSD (``"fra:4"``, with ``wavelengths``, ``harmonics`` and
+``seed``) or a track file (``*.toml``, `stickslip.track_files`: random irregularity, defects and
+a measured profile, its own settings).
 """
 
 from __future__ import annotations
@@ -28,7 +34,7 @@ FLOOR_POINTS = ("over bogie 1", "centre", "over bogie 2")
 
 @dataclass(frozen=True)
 class RideCase:
-    vehicle: str
+    vehicle: str | None
     params: tuple
     track: str
     wavelengths: tuple[float, float]
@@ -36,6 +42,29 @@ class RideCase:
     seed: int
     distance: float
     treatment: str
+    system_file: tuple | None = None  # (path, sha256) of a model file instead of a preset
+
+    @property
+    def subject(self) -> str:
+        return self.vehicle if self.system_file is None else f"model file {self.system_file[0]}"
+
+    def system(self, speed):
+        from .model.files import system_file
+        from .model.vehicles import vehicle_system
+
+        if self.system_file is not None:
+            return system_file(path=self.system_file[0], sha256=self.system_file[1],
+                               speed=speed)
+        return vehicle_system(self.vehicle, speed, dict(self.params))
+
+    def profile(self):
+        from .track import RandomProfile, parse_track
+        from .track_files import is_track_file, read_track
+
+        if is_track_file(self.track):
+            return read_track(self.track).profile
+        return RandomProfile(parse_track(self.track), self.wavelengths, self.harmonics,
+                             self.seed)
 
 
 def floor_arms(system) -> tuple[float, float, float]:
@@ -51,22 +80,21 @@ def floor_arms(system) -> tuple[float, float, float]:
 def run_speed(case: RideCase, speed: float, variant: str = "") -> dict:
     """One speed: simulate and measure (module docstring). Never raises: a failure is
     recorded in ``status``/``message``."""
+    import dataclasses
+
     from . import BodyPoint, simulate
-    from .model.vehicles import vehicle_system
     from .ride import comfort_vertical, damper, point_acceleration, sperling, uniform
     from .ride import weighted_rms
-    from .track import RandomProfile, at_speed, parse_track, static_start
+    from .track import at_speed, static_start
     from .treatments import make_treatment
 
-    params = dict(case.params)
     if variant == "viscous":
-        params.update(primary="viscous", secondary="viscous")
+        case = dataclasses.replace(case, params=tuple(sorted(
+            {**dict(case.params), "primary": "viscous", "secondary": "viscous"}.items())))
     out: dict = {"status": "error", "message": ""}
     try:
-        sy = vehicle_system(case.vehicle, speed, params)
-        prof = RandomProfile(parse_track(case.track), case.wavelengths, case.harmonics,
-                             case.seed)
-        sig = at_speed(prof, speed)
+        sy = case.system(speed)
+        sig = at_speed(case.profile(), speed)
         q0, v0 = static_start(sy, sig)
         T = case.distance / speed
         tr = make_treatment(case.treatment, {"dt_out": 2e-3} if case.treatment == "exact"
@@ -94,30 +122,43 @@ def run_speed(case: RideCase, speed: float, variant: str = "") -> dict:
     return out
 
 
-def ride(vehicle: str, *, track: str = "fra:4", speeds=(10.0, 20.0, 30.0, 40.0),
-         distance: float = 1000.0, treatment: str = "exact", seed: int = 1,
-         wavelengths=(2.0, 100.0), harmonics: int = 200, params=None, viscous: bool = False,
-         workers: int | None = None, out=None, progress: bool = True):
+def ride(vehicle: str | None = None, *, system=None, track: str = "fra:4",
+         speeds=(10.0, 20.0, 30.0, 40.0), distance: float = 1000.0, treatment: str = "exact",
+         seed: int = 1, wavelengths=(2.0, 100.0), harmonics: int = 200, params=None,
+         viscous: bool = False, workers: int | None = None, out=None, progress: bool = True):
     """Run the ride study and return its `xarray.Dataset` (written to ``out/ride.nc`` with
-    figures and ``report.md`` when ``out`` is given)."""
+    figures and ``report.md`` when ``out`` is given). ``vehicle``: a preset's name, or
+    ``system``: a model file's path (module docstring)."""
     import xarray as xr
 
-    from .model.vehicles import vehicle_system
-    from .track import parse_track
+    from .model.files import file_factory
 
-    parse_track(track)
     speeds = [float(v) for v in speeds]
     if not speeds or any(not v > 0 for v in speeds):
         raise ModelError(f"`speeds` ({speeds!r}) must be positive speeds in m/s.")
     if not distance > 0:
         raise ModelError(f"`distance` ({distance!r}) must be > 0 m.")
     params = dict(params or {})
-    sy = vehicle_system(vehicle, speeds[0], params)  # names and values checked once
+    if (vehicle is None) == (system is None):
+        raise ModelError("ride needs a vehicle: a preset (`vehicle`, --vehicle) or a model "
+                         "file (`system`, --system), one of them.")
+    sfile = None
+    if system is not None:
+        if params or viscous:
+            raise ModelError("a model file gives the whole vehicle: drop the preset "
+                             "parameters (--param) and --viscous (edit the file instead).")
+        f = file_factory(system)
+        sfile = (f.keywords["path"], f.keywords["sha256"])
+    case = RideCase(vehicle, tuple(sorted(params.items())), str(track), tuple(wavelengths),
+                    int(harmonics), int(seed), float(distance), treatment, sfile)
+    case.profile()  # the track checked once
+    sy = case.system(speeds[0])  # names and values checked once
     if not sy.n_friction:
-        raise ModelError(f"vehicle {vehicle!r} with {params} has no friction elements: give "
-                         "it friction dampers (e.g. --param primary=friction).")
-    case = RideCase(vehicle, tuple(sorted(params.items())), track, tuple(wavelengths),
-                    int(harmonics), int(seed), float(distance), treatment)
+        raise ModelError(f"{case.subject} with {params} has no friction elements: give it "
+                         "friction dampers (e.g. --param primary=friction).")
+    if "carbody" not in {b.name for b in sy.bodies}:
+        raise ModelError(f"{case.subject} has no body named 'carbody': the ride figures are "
+                         "taken on the carbody floor.")
     variants = [""] + (["viscous"] if viscous else [])
     jobs = [(v, var) for var in variants for v in speeds]
     workers = workers or os.cpu_count() or 1
@@ -182,7 +223,7 @@ def _dataset(xr, case, speeds, variants, results, sy):
         coords={"damping": ["friction"] + (["viscous"] if len(variants) > 1 else []),
                 "speed": ("speed", speeds, {"units": "m/s"}),
                 "point": list(FLOOR_POINTS), "element": list(sy.friction_names)},
-        attrs={"vehicle": case.vehicle, "params": repr(dict(case.params)),
+        attrs={"vehicle": case.subject, "params": repr(dict(case.params)),
                "track": case.track, "wavelengths_m": list(case.wavelengths),
                "harmonics": case.harmonics, "seed": case.seed, "distance_m": case.distance,
                "treatment": case.treatment},
@@ -216,10 +257,16 @@ def _write(ds, out: Path, case) -> None:
     fig.tight_layout()
     fig.savefig(out / "ride.png", dpi=120)
     plt.close(fig)
-    lines = [f"# Ride: {case.vehicle} on {case.track}", "",
-             f"{case.distance:g} m of one realization (seed {case.seed}, {case.harmonics} "
-             f"harmonics, wavelengths {case.wavelengths[0]:g}-{case.wavelengths[1]:g} m), "
-             f"treatment {case.treatment}, preset parameters {dict(case.params)}.", "",
+    from .track_files import is_track_file, read_track
+
+    track = (f"{read_track(case.track).description} (track file {case.track})"
+             if is_track_file(case.track) else
+             f"one realization (seed {case.seed}, {case.harmonics} harmonics, wavelengths "
+             f"{case.wavelengths[0]:g}-{case.wavelengths[1]:g} m)")
+    lines = [f"# Ride: {case.subject} on {case.track}", "",
+             f"{case.distance:g} m of {track}, treatment {case.treatment}"
+             + (f", preset parameters {dict(case.params)}." if case.system_file is None
+                else "."), "",
              "| damping | speed (m/s) | Wb rms centre (m/s²) | Wz centre | comfort centre | "
              "mean stick fraction | solve (ms) | status |", "|---|---|---|---|---|---|---|---|"]
     for d in ds.damping.values:

@@ -115,3 +115,60 @@ def test_cli_simulate_with_a_model_file(tmp_path, capsys):
               "--t-end", "0.5", "--system", str(tmp_path / "m.toml"), "--m1", "1000",
               "--out", str(tmp_path / "r.csv")])
     assert e.value.code == 2 and "--m1" in capsys.readouterr().err
+
+
+def test_input_positions_read_at_any_speed(tmp_path):
+    sy = vehicle_system("manchester", 30.0)
+    path = tmp_path / "m.toml"
+    sy.to_file(path, speed=30.0)
+    text = path.read_text()
+    assert "input_positions" in text and "input_delays" not in text
+    # the preset's wheelset spacing: 2 x 1.28 m and 2 x 9.5 m
+    for V in (30.0, 12.5):
+        back = System.from_file(path, speed=V)
+        np.testing.assert_allclose(back.input_delays, np.array([0.0, 2.56, 19.0, 21.56]) / V,
+                                   rtol=1e-15)
+        np.testing.assert_array_equal(back.K, sy.K)
+    np.testing.assert_allclose(System.from_file(path, speed=12.5).input_delays,
+                               vehicle_system("manchester", 12.5).input_delays, rtol=1e-15)
+    for call, key in ((lambda: System.from_file(path), "input_positions"),
+                      (lambda: System.from_file(tmp_path / "d.toml", speed=3.0),
+                       "input_delays"),
+                      (lambda: System.from_file(tmp_path / "both.toml", speed=3.0),
+                       "input_positions")):
+        sy.to_file(tmp_path / "d.toml")
+        (tmp_path / "both.toml").write_text(text.replace(
+            "input_positions", "input_delays = [0.0]\ninput_positions"))
+        with pytest.raises(ModelError) as e:
+            call()
+        assert f"`{key}`" in str(e.value) and "\n" not in str(e.value)
+    with pytest.raises(ModelError, match="speed"):
+        System.from_file(path, speed=-1.0)
+
+
+def test_cli_sweep_with_a_model_file(tmp_path, capsys):
+    """`sweep --system FILE` equals the same sweep of the preset; the file's content keys its
+    points (an edited file is not resumed from the old journal)."""
+    import xarray as xr
+
+    from stickslip.cli import main
+
+    seed_2dof().to_file(tmp_path / "seed.toml")
+    common = ["--amplitudes", "0.02", "--omega-min", "2", "--omega-max", "20", "--n-omega",
+              "3", "--treatments", "karnopp,exact", "--t-end", "1", "--workers", "1",
+              "--quiet"]
+    main(["sweep", *common, "--out", str(tmp_path / "a.nc")])
+    main(["sweep", *common, "--system", str(tmp_path / "seed.toml"), "--out",
+          str(tmp_path / "b.nc")])
+    with xr.open_dataset(tmp_path / "a.nc") as a, xr.open_dataset(tmp_path / "b.nc") as b:
+        for v in ("n_steps", "n_events", "stick_fraction", "max_abs_y"):
+            np.testing.assert_array_equal(a[v].values, b[v].values, err_msg=v)
+        assert "seed.toml" in b.attrs["system"] and "sha256" in b.attrs["system"]
+    seed_2dof(m2=12e3).to_file(tmp_path / "seed.toml")
+    main(["sweep", *common, "--system", str(tmp_path / "seed.toml"), "--out",
+          str(tmp_path / "b.nc")])
+    assert "(6 computed, 0 from the journal)" in capsys.readouterr().out
+    with pytest.raises(SystemExit) as e:
+        main(["sweep", *common, "--system", str(tmp_path / "seed.toml"), "--vehicle", "y25",
+              "--out", str(tmp_path / "c.nc")])
+    assert e.value.code == 2 and "--system" in capsys.readouterr().err

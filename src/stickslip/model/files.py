@@ -31,6 +31,11 @@ Floats are written with every digit (``repr``), so that a round trip gives the s
 and the same results bit for bit. A learned slip law is not written (it lives in its own
 file, `stickslip.learned.LearnedLaw.to_file`).
 
+Instead of ``input_delays`` (s) a file may give ``input_positions`` (m, each input's distance
+behind the leading one, e.g. a vehicle's wheelsets): it is then read at a running speed V
+(``System.from_file(path, speed=V)``, ``--speed``), its delays ``positions / V``
+(``System.to_file(path, speed=V)`` writes such a file).
+
 Errors name the file, the key (``element[3].k``) and the fix.
 """
 
@@ -39,7 +44,7 @@ from __future__ import annotations
 import tomllib
 from pathlib import Path
 
-from ..errors import ModelError
+from ..errors import ModelError, check_positive
 from .components import (
     Body, BodyPoint, Damper, FrictionElement, Load, LoadedFriction, Spring, TrackPoint,
 )
@@ -70,10 +75,16 @@ class _Where:
         return ModelError(f"{self.path}: `{key}` {what}")
 
 
-def system_to_dict(system: System) -> dict:
-    """The TOML document of ``system`` (a plain dict)."""
-    out = {"format": FORMAT, "input_delays": [float(d) for d in system.input_delays],
-           "units": dict(UNITS), "body": [], "element": []}
+def system_to_dict(system: System, speed=None) -> dict:
+    """The TOML document of ``system`` (a plain dict); with ``speed`` (m/s) its inputs as
+    positions (m), ``delay * speed``, instead of delays."""
+    out = {"format": FORMAT}
+    if speed is None:
+        out["input_delays"] = [float(d) for d in system.input_delays]
+    else:
+        v = _speed(speed)
+        out["input_positions"] = [float(d) * v for d in system.input_delays]
+    out.update({"units": dict(UNITS), "body": [], "element": []})
     for b in system.bodies:
         d = {"name": b.name, "mass": float(b.mass)}
         if b.pitch_inertia is not None:
@@ -108,20 +119,27 @@ def _point(p) -> dict:
     return {"body": p.body, "x": float(p.x)}
 
 
-def write_system(system: System, path) -> None:
-    """Write ``system`` as a TOML model file (atomically)."""
+def _speed(speed) -> float:
+    return check_positive("speed", speed, "the running speed in m/s (inputs at positions "
+                          "in m are delayed by position / speed)")
+
+
+def write_system(system: System, path, speed=None) -> None:
+    """Write ``system`` as a TOML model file (atomically); with ``speed``, its inputs as
+    positions in m (`system_to_dict`)."""
     import tomli_w
 
     from ..io import atomic_write
 
     text = ("# stickslip model file: SI units (kg, kg m^2, m, N/m, N s/m, N, m/s, s)\n"
-            + tomli_w.dumps(system_to_dict(system)))
+            + tomli_w.dumps(system_to_dict(system, speed)))
     with atomic_write(path) as tmp:
         Path(tmp).write_text(text, encoding="utf-8")
 
 
-def read_system(path) -> System:
-    """Read a TOML model file (module docstring); errors name the file and the key."""
+def read_system(path, speed=None) -> System:
+    """Read a TOML model file (module docstring; ``speed`` in m/s for a file with
+    ``input_positions``); errors name the file and the key."""
     p = Path(path)
     w = _Where(p)
     try:
@@ -130,11 +148,12 @@ def read_system(path) -> System:
         raise ModelError(f"cannot read the model file {str(p)!r}: {exc.strerror}.") from None
     except tomllib.TOMLDecodeError as exc:
         raise ModelError(f"{p}: not valid TOML ({exc}).") from None
-    return system_from_dict(doc, w)
+    return system_from_dict(doc, w, speed)
 
 
-def system_from_dict(doc: dict, where=None) -> System:
-    """A `System` from a model file's document (``where``: for the messages)."""
+def system_from_dict(doc: dict, where=None, speed=None) -> System:
+    """A `System` from a model file's document (``where``: for the messages; ``speed``: for
+    ``input_positions``)."""
     w = where or _Where("<model>")
     if doc.get("format", FORMAT) != FORMAT:
         raise w.error("format", f"is {doc.get('format')!r}: this stickslip reads {FORMAT!r}.")
@@ -147,7 +166,7 @@ def system_from_dict(doc: dict, where=None) -> System:
         if v != UNITS[k]:
             raise w.error(f"units.{k}", f"is {v!r}: model files are SI, {k} in {UNITS[k]!r} "
                                         "(convert the values).")
-    known = {"format", "units", "input_delays", "body", "element"}
+    known = {"format", "units", "input_delays", "input_positions", "body", "element"}
     for k in doc:
         if k not in known:
             raise w.error(k, f"is not a key of a model file (keys: {', '.join(sorted(known))}).")
@@ -182,9 +201,30 @@ def system_from_dict(doc: dict, where=None) -> System:
                                else _bad(w, f"{key}.load[{k}]")
                                for k, t in enumerate(terms))
         elements.append(_build(cls, key, w, **kw))
-    delays = doc.get("input_delays")
+    delays = _delays(doc, w, speed)
     return _build(System, "element", w, bodies=tuple(bodies), elements=tuple(elements),
                   input_delays=None if delays is None else tuple(delays))
+
+
+def _delays(doc, w, speed):
+    """The input delays (s): given, or the positions (m) at ``speed``."""
+    if "input_positions" not in doc:
+        if speed is not None:
+            raise w.error("input_delays", "gives the inputs' delays in s, so a speed changes "
+                          "nothing: drop the speed, or give `input_positions` (m) instead.")
+        return doc.get("input_delays")
+    if "input_delays" in doc:
+        raise w.error("input_positions", "and `input_delays` both place the inputs: keep one.")
+    pos = doc["input_positions"]
+    if not isinstance(pos, list) or not all(isinstance(x, (int, float)) and
+                                            not isinstance(x, bool) for x in pos):
+        raise w.error("input_positions", "must be a list of numbers (m behind the leading "
+                      "input).")
+    if speed is None:
+        raise w.error("input_positions", "places the inputs in m: give the running speed "
+                      "(`--speed V`, or System.from_file(path, speed=V)) to make them delays.")
+    v = _speed(speed)
+    return [float(x) / v for x in pos]
 
 
 def _bad(w, key):
@@ -237,3 +277,36 @@ def _build(cls, key, w, **kw):
 
 
 __all__ = ["read_system", "system_from_dict", "system_to_dict", "write_system"]
+
+
+def file_factory(path):
+    """A sweep's system factory for the model file at ``path``: ``factory(speed=None)`` reads
+    it (at ``speed`` for a file with ``input_positions``). It names the file's absolute path
+    and its SHA-256 (a sweep's journal keys hold the name, so an edited file is a new model,
+    not a resumed one) and refuses a file that has changed since. Workers read the file, so
+    on a remote Dask cluster it must be at that path on every worker."""
+    import functools
+    import hashlib
+
+    p = Path(path).resolve()
+    try:
+        digest = hashlib.sha256(p.read_bytes()).hexdigest()
+    except OSError as exc:
+        raise ModelError(f"cannot read the model file {str(path)!r}: {exc.strerror}.") from None
+    return functools.partial(system_file, path=str(p), sha256=digest)
+
+
+def system_file(*, path: str, sha256: str, speed=None) -> System:
+    """The System of the model file at ``path`` if its SHA-256 is ``sha256`` (`file_factory`)."""
+    import hashlib
+
+    p = Path(path)
+    try:
+        data = p.read_bytes()
+    except OSError as exc:
+        raise ModelError(f"cannot read the model file {path!r}: {exc.strerror} (on a remote "
+                         "cluster the file must be at this path on every worker).") from None
+    if hashlib.sha256(data).hexdigest() != sha256:
+        raise ModelError(f"the model file {path!r} changed since the sweep was planned: "
+                         "rerun the sweep (its points are keyed by the file's content).")
+    return read_system(p, speed)

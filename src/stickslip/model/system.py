@@ -251,17 +251,20 @@ class System:
                 a.setflags(write=False)
 
     @classmethod
-    def from_file(cls, path) -> System:
-        """Read a TOML model file (`stickslip.model.files`; errors name the file and key)."""
+    def from_file(cls, path, speed=None) -> System:
+        """Read a TOML model file (`stickslip.model.files`; errors name the file and key).
+        ``speed`` (m/s): for a file that places its inputs in m (``input_positions``)."""
         from .files import read_system
 
-        return read_system(path)
+        return read_system(path, speed)
 
-    def to_file(self, path) -> None:
-        """Write this structure as a TOML model file that `from_file` reads back exactly."""
+    def to_file(self, path, speed=None) -> None:
+        """Write this structure as a TOML model file that `from_file` reads back exactly;
+        with ``speed`` (m/s) its inputs as positions ``delay * speed`` in m, so that the file
+        can be read at any speed."""
         from .files import write_system
 
-        write_system(self, path)
+        write_system(self, path, speed)
 
     def _repr_html_(self) -> str:
         """A summary for Jupyter: DOFs, elements, inputs and natural frequencies."""

@@ -1,0 +1,153 @@
+"""Track description files: a track profile (random irregularity, defects, a measured CSV
+profile, their sum) and its running speed in TOML, beside the model files
+(``docs/model-files.md``). A file::
+
+    format = "stickslip-track/1"
+    speed = 30.0                  # m/s, optional: the default running speed
+
+    [units]
+    length = "m"
+    speed = "m/s"
+
+    [random]                      # optional: a realization of a PSD
+    psd = "fra:4"                 # fra:1 ... fra:6, erri:low, erri:high
+    wavelengths = [2.0, 100.0]    # m, shortest and longest
+    harmonics = 200               # log-spaced bins
+    seed = 1
+
+    [[defect]]                    # optional, any number
+    type = "cosine"               # cosine | joint
+    position = 300.0              # m, where it starts (a joint: its centre)
+    length = 12.0                 # m (cosine)
+    depth = 0.005                 # m, positive: a dip (cosine: negative is a bump)
+
+    [measured]                    # optional
+    csv = "profile.csv"           # columns position, elevation (m); relative to this file
+    spacing = 0.25                # m, resampling step
+    shortest_wavelength = 1.0     # m, low-pass cut-off (omit or 0: no filter)
+
+The profile is the sum of the parts given (`stickslip.track.ProfileSum`); at least one is
+needed. Errors name the file, the key and the fix.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+from .errors import ModelError
+
+FORMAT = "stickslip-track/1"
+UNITS = {"length": "m", "speed": "m/s"}
+_RANDOM = {"psd", "wavelengths", "harmonics", "seed"}
+_DEFECT = {"cosine": ({"position", "length", "depth"}, set()),
+           "joint": ({"position", "depth"}, {"half_length"})}
+_MEASURED = {"csv", "spacing", "shortest_wavelength"}
+
+
+@dataclass(frozen=True)
+class TrackFile:
+    """A track file read: its ``profile`` (a `stickslip.track.ProfileSum`), its ``speed`` (m/s,
+    or None) and a one-line ``description``."""
+
+    profile: object
+    speed: float | None
+    description: str
+
+
+def is_track_file(spec) -> bool:
+    """Whether a ``--track`` value names a track file (``*.toml``) rather than a PSD."""
+    return str(spec).lower().endswith(".toml")
+
+
+def read_track(path) -> TrackFile:
+    """Read a track file (module docstring)."""
+    from .track import ProfileSum, RandomProfile, cosine_defect, joint_dip, parse_track
+    from .track import read_profile_csv
+
+    p = Path(path)
+    try:
+        doc = tomllib.loads(p.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ModelError(f"cannot read the track file {str(p)!r}: {exc.strerror}.") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ModelError(f"{p}: not valid TOML ({exc}).") from None
+
+    def err(key, what):
+        return ModelError(f"{p}: `{key}` {what}")
+
+    def build(key, f, *a, **kw):
+        try:
+            return f(*a, **kw)
+        except ModelError as exc:
+            raise err(key, f"is invalid: {exc}") from None
+        except TypeError as exc:
+            raise err(key, f"has a value of the wrong type ({exc}).") from None
+
+    if doc.get("format", FORMAT) != FORMAT:
+        raise err("format", f"is {doc.get('format')!r}: this stickslip reads {FORMAT!r}.")
+    known = {"format", "units", "speed", "random", "defect", "measured"}
+    for k in doc:
+        if k not in known:
+            raise err(k, f"is not a key of a track file (keys: {', '.join(sorted(known))}).")
+    units = doc.get("units", UNITS)
+    if not isinstance(units, dict):
+        raise err("units", "must be a table (length, speed).")
+    for k, v in units.items():
+        if UNITS.get(k) != v:
+            si = ", ".join(f"{a} in {b!r}" for a, b in UNITS.items())
+            raise err(f"units.{k}", f"is {v!r}: track files are SI ({si}); convert the values.")
+    speed = doc.get("speed")
+    if speed is not None and (isinstance(speed, bool) or not isinstance(speed, (int, float))
+                              or not speed > 0):
+        raise err("speed", f"is {speed!r}: give the running speed in m/s (> 0), or omit it.")
+    parts, what = [], []
+    if "random" in doc:
+        r = _table(doc["random"], "random", _RANDOM, {"psd"}, err)
+        psd = build("random.psd", parse_track, r["psd"])
+        wl = tuple(r.get("wavelengths", (2.0, 100.0)))
+        n, seed = r.get("harmonics", 200), r.get("seed", 0)
+        parts.append(build("random", RandomProfile, psd, wl, n, seed))
+        what.append(f"{r['psd']} (wavelengths {wl[0]:g}-{wl[1]:g} m, {n} harmonics, "
+                    f"seed {seed})")
+    defects = doc.get("defect", [])
+    if not isinstance(defects, list):
+        raise err("defect", "must be an array of tables ([[defect]]).")
+    for i, d in enumerate(defects):
+        key = f"defect[{i}]"
+        if not isinstance(d, dict):
+            raise err(key, "must be a table.")
+        kind = d.get("type")
+        if kind not in _DEFECT:
+            raise err(f"{key}.type", f"is {kind!r}: choose from {', '.join(_DEFECT)}.")
+        req, opt = _DEFECT[kind]
+        d = _table({k: v for k, v in d.items() if k != "type"}, key, req | opt, req, err)
+        f = cosine_defect if kind == "cosine" else joint_dip
+        parts.append(build(key, f, **d))
+        what.append(f"{kind} {'dip' if d['depth'] > 0 else 'bump'} at {d['position']:g} m")
+    if "measured" in doc:
+        mt = _table(doc["measured"], "measured", _MEASURED, {"csv"}, err)
+        csv = Path(mt.pop("csv"))
+        csv = csv if csv.is_absolute() else p.parent / csv
+        if mt.get("shortest_wavelength", 1.0) == 0:
+            mt["shortest_wavelength"] = None
+        parts.append(build("measured", read_profile_csv, csv, **mt))
+        what.append(f"measured {csv.name}")
+    if not parts:
+        raise err("random", "is missing, and so are [[defect]] and [measured]: a track needs "
+                  "at least one of them.")
+    return TrackFile(ProfileSum(tuple(parts)), None if speed is None else float(speed),
+                     " + ".join(what))
+
+
+def _table(t, key, allowed, required, err) -> dict:
+    if not isinstance(t, dict):
+        raise err(key, "must be a table.")
+    for k in t:
+        if k not in allowed:
+            raise err(f"{key}.{k}", f"is not a key here (keys: {', '.join(sorted(allowed))}).")
+    for k in required:
+        if k not in t:
+            raise err(f"{key}.{k}", "is missing.")
+    return dict(t)

@@ -246,6 +246,8 @@ def _execute_dask(engine: Dask, factories, batches) -> Iterator[list]:
                 for fut in batch:
                     yield fut.result()
                     fut.release()
+            if received:  # a signal during the last results is not lost with its handler
+                received.pop()()
     finally:
         if own:
             client.close()

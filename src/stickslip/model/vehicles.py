@@ -94,6 +94,8 @@ def manchester_benchmark(
         ``wheelsets="contact"``. The default 2.8 GN/m (1.4 GN/m per wheel) is representative
         for a 0.46 m wheel under about 80 kN.
 
+    Notes
+    -----
     Undamped natural frequencies with the friction elements free (springs only): carbody
     bounce 1.07 Hz and pitch 1.30 Hz, bogie bounce 7.47 Hz (in phase and in antiphase) and
     pitch 11.7 Hz; with ``wheelsets="contact"`` the wheelsets add 198 Hz.

@@ -80,7 +80,10 @@ def test_a_signal_stops_a_dask_sweep_cleanly_and_it_resumes(tmp_path, sig, code,
     argv = [sys.executable, "-m", "stickslip", "sweep", "--n-omega", "150", "--t-end", "4",
             "--treatments", "karnopp", "--out", str(out), "--dask-workers", "2", "--quiet",
             "--batch-size", "2"]
-    p = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    # SIGINT at its default in the child even when the suite runs in a background job (a
+    # shell without job control starts those with SIGINT ignored, which Python keeps)
+    p = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         assert wait_for(lambda: journal.exists() and journal.read_text().count("\n") >= 5)
         p.send_signal(sig)

@@ -126,7 +126,9 @@ def cli() -> None:
               help="A track file (*.toml: random irregularity, defects, measured profile) "
                    "instead of the sine (--amplitude, --omega), run at --speed (or the file's "
                    "speed) from the static equilibrium on it.")
-@click.option("--t-end", required=True, type=float, help="End time in s (start at 0, from rest).")
+@click.option("--t-end", required=True, type=float,
+              help="End time in s (start at 0: from rest on the sine, from the static "
+                   "equilibrium on a --track file).")
 @click.option("--rtol", default=1e-8, show_default=True, type=float, help="Relative tolerance (seed: RelTol 1e-8).")
 @click.option("--atol", default=None, type=float,
               help="Absolute tolerance  [default: scaled to the motion, 1e-5 of the track's "
@@ -199,8 +201,10 @@ def simulate(ctx, treatment, amplitude, omega, track_file, t_end, rtol, atol, et
                 ctx.get_parameter_source(flag) != click.core.ParameterSource.DEFAULT:
             raise ModelError(f"`{_flag(flag)}` is a parameter of --treatment {owner}; "
                              f"--treatment {treatment} does not use it.")
-    excitation, start = Harmonic(amplitude, omega) if track_file is None else None, {}
-    if track_file is not None:
+    excitation, start = None, {}
+    if track_file is None:
+        excitation = Harmonic(amplitude, omega)
+    else:
         from .track import at_speed
         from .track_files import read_track
 
@@ -608,7 +612,8 @@ class _Speeds(click.ParamType):
 @click.pass_context
 def ride(ctx, vehicle, system_file, vparams, track, speeds, distance, treatment, seed,
          harmonics, wavelengths, viscous, workers, quiet, out) -> None:
-    """A vehicle on a random track at several speeds: comfort and damper figures.
+    """A vehicle (preset or model file) on a track (PSD or track file) at several speeds:
+    comfort and damper figures.
 
     Example: stickslip ride --vehicle manchester --param primary=friction
     --param secondary=friction --track fra:4 --speeds 10:50:5 --distance 1000 --viscous
@@ -630,8 +635,8 @@ def ride(ctx, vehicle, system_file, vparams, track, speeds, distance, treatment,
         if given:
             raise ModelError(f"`{given[0]}` sets a PSD track's realization; the track file "
                              f"{track} gives its own ([random] seed, harmonics, wavelengths).")
-    ds = run(vehicle, system=system_file, track=track, speeds=speeds, distance=distance, treatment=treatment,
-             seed=seed, wavelengths=tuple(wavelengths), harmonics=harmonics,
+    ds = run(vehicle, system=system_file, track=track, speeds=speeds, distance=distance,
+             treatment=treatment, seed=seed, wavelengths=tuple(wavelengths), harmonics=harmonics,
              params=dict(vparams), viscous=viscous, workers=workers, out=out,
              progress=not quiet)
     bad = int((ds.status != "success").sum())

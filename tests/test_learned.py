@@ -104,3 +104,56 @@ def test_cli_fit_learned(tmp_path, capsys):
         main(["fit", str(tmp_path / "loops.csv"), "--law", "learned", "--fix", "delta=2",
               "--out", str(tmp_path / "out")])
     assert e.value.code == 2
+
+
+def _stroke_friction(v, x):
+    """A friction that grows along the stroke: ``sign(v) (600 + 4e5 x^2)`` N (+360 N at 30 mm)."""
+    return np.sign(v) * (600.0 + 4e5 * x ** 2)
+
+
+def test_learned_law_with_the_displacement_as_input():
+    v = np.gradient(X, T)
+    F = _stroke_friction(v, X) + np.random.default_rng(7).normal(0.0, 5.0, T.size)
+    with_x = fit_learned(T, X, F, hidden=12, holdout=0.25, seed=0, displacement=True)
+    without = fit_learned(T, X, F, hidden=12, holdout=0.25, seed=0)
+    assert with_x.law.displacement and not without.law.displacement
+    assert with_x.held_out["rms_N"] < 1.2 * 5.0  # the noise: the stroke dependence learned
+    assert without.held_out["rms_N"] > 10 * 5.0  # a law of v alone cannot follow it
+    x = np.linspace(-0.025, 0.025, 11)
+    for s in (1.0, -1.0):
+        err = np.abs(with_x.law.slip_force(s * 0.05 + 0 * x, x) - _stroke_friction(s, x))
+        assert err.max() < 10.0
+    with pytest.raises(ModelError, match="give `x`"):
+        with_x.law.slip_force(np.array([0.1]))
+    back = LearnedLaw.from_dict(with_x.law.to_dict())
+    np.testing.assert_array_equal(back.slip_force(v, X), with_x.law.slip_force(v, X))
+
+
+def test_kernels_evaluate_a_displacement_law_as_python():
+    """Karnopp and Exact read the relative displacement inside the kernels: their slip forces
+    equal the Python law at each slipping row's (vrel, deflection)."""
+    from stickslip.ride import damper
+
+    law = LearnedLaw(v_scale=0.05, f_scale=100.0, wv=[-1.0, 2.0], ws=[0.2, 0.0],
+                     b1=[0.5, 0.0], w2=[3.0, 1.0], b2=6.0, wx=[0.0, -0.8], x_scale=0.01)
+    sy = System(bodies=(Body("m", 500.0),), elements=(
+        Spring("k", BodyPoint("m"), TrackPoint(), 2e5),
+        FrictionElement("f", BodyPoint("m"), TrackPoint(), 1200.0, 600.0, slip_law=law)))
+    for tr, kw in ((Karnopp(1e-5), {}), (Exact(), dict(rtol=1e-12, atol=1e-15))):
+        res = simulate(sy, Harmonic(0.02, 12.0), tr, t_span=1.0, **kw)
+        d = damper(res, "f")
+        slip = (res.mode[:, 0] != 0) & ~res.is_event
+        assert slip.sum() > 100 and (np.ptp(d.deflection[slip]) > 0.005)
+        np.testing.assert_allclose(res.Ff[slip, 0],
+                                   law.slip_force(res.vrel[slip, 0], d.deflection[slip]),
+                                   rtol=1e-9, atol=1e-8)
+        assert np.all(np.abs(res.Ff[:, 0]) <= 1200.0 * (1 + 1e-9))
+
+
+def test_cli_displacement_only_for_learned(tmp_path, capsys):
+    from stickslip.cli import main
+
+    with pytest.raises(SystemExit) as e:
+        main(["fit", str(tmp_path / "none.csv"), "--law", "stribeck", "--displacement",
+              "--out", str(tmp_path / "x")])
+    assert e.value.code == 2 and "--displacement" in capsys.readouterr().err

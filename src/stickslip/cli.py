@@ -653,6 +653,9 @@ def ride(ctx, vehicle, system_file, vparams, track, speeds, distance, treatment,
               help="learned: hidden units of the network.")
 @click.option("--holdout", type=float, default=0.25, show_default=True,
               help="learned: fraction of the samples (the last ones) held out to score it.")
+@click.option("--displacement", is_flag=True,
+              help="learned: the relative displacement is an input of the network too (a "
+                   "friction that changes along the stroke).")
 @click.option("--fix", "fixed", type=_Setting(), multiple=True,
               help="Hold a parameter at a value, NAME=VALUE (repeatable), e.g. delta=2.")
 @click.option("--free", default=None,
@@ -660,20 +663,24 @@ def ride(ctx, vehicle, system_file, vparams, track, speeds, distance, treatment,
 @click.option("--out", required=True, type=click.Path(file_okay=False),
               help="Output directory: fit.json, fit.png, fit.csv (learned: learned.json, "
                    "fit.json, fit.png).")
-def fit(loops, law, hidden, holdout, fixed, free, out) -> None:
+def fit(loops, law, hidden, holdout, displacement, fixed, free, out) -> None:
     """Fit a friction law to measured force-displacement loops (CSV: t, x, F).
 
     Example: stickslip fit loops.csv --law lugre --out fit
     """
     from .identify import fit_file
 
+    if displacement and law != "learned":
+        raise ModelError(f"`--displacement` is an input of a learned law; --law {law} is a "
+                         "parametric law of the velocity.")
     if law == "learned":
         from .learned import fit_learned_file
 
         if fixed or free is not None:
             raise ModelError("`--fix`/`--free` set the parameters of a parametric law; "
                              "--law learned has none (use --hidden and --holdout).")
-        res = fit_learned_file(loops, out, hidden=hidden, holdout=holdout)
+        res = fit_learned_file(loops, out, hidden=hidden, holdout=holdout,
+                               displacement=displacement)
         ho = res.held_out
         click.echo(f"learned ({hidden} tanh units): fitted rms {res.train['rms_N']:.3g} N over "
                    f"{res.n_train} slip samples; held out rms {ho.get('rms_N', float('nan')):.3g}"

@@ -27,7 +27,7 @@ from numba import njit
 
 from ._box import box_solve
 from ._inputs import input_eval
-from ._laws import learned_magnitude
+from ._laws import learned_magnitude, relative_displacement
 from ._linalg import solve_multi, weighted_pinv
 
 STICK = 0
@@ -107,7 +107,7 @@ def fill_z(t, y, n2, ki, z, em, mode):
 
 
 @njit(cache=True)
-def slip_excess(em, j, v, N, s):
+def slip_excess(em, j, v, N, s, z):
     """Element j's slip-force excess over its Coulomb level ``mu_k N`` at relative velocity v
     and normal force N (1 for a constant element), slipping in direction s (+-1): Stribeck's
     ``(mu_s - mu_k) exp(-|v / vs|^delta) N + viscous |v|``, or a learned law's magnitude (which
@@ -122,7 +122,8 @@ def slip_excess(em, j, v, N, s):
     fk = sl[nr - 1, j]
     av = abs(v)
     if sl[3, j] > 0.0:
-        return (min(learned_magnitude(sl, j, av, s), fs) - fk) * max(N, 0.0)
+        xr = relative_displacement(em.Gz, j, em.n, em.r, z) if sl[7, j] > 0.0 else 0.0
+        return (min(learned_magnitude(sl, j, av, s, xr), fs) - fk) * max(N, 0.0)
     e = sl[2, j] * av
     if sl[0, j] > 0.0:
         e += (fs - fk) * math.exp(-(av / sl[0, j]) ** sl[1, j]) * max(N, 0.0)
@@ -144,7 +145,7 @@ def slip_columns(em, z, mode):
     for j in range(m):
         v, N = _velocity_normal(em, j, z, e0)
         s = mode[j] if (mode[j] == 1 or mode[j] == -1) else (1.0 if v >= 0.0 else -1.0)
-        z[e0 + j] = slip_excess(em, j, v, N, s)
+        z[e0 + j] = slip_excess(em, j, v, N, s, z)
 
 
 @njit(cache=True, inline="always")
@@ -165,7 +166,7 @@ def kinetic_force(em, j, z, s):
     if em.vd != 0:
         e0 = z.size - 1 - em.m
         v, N = _velocity_normal(em, j, z, e0)
-        f += slip_excess(em, j, v, N, s) - z[e0 + j]
+        f += slip_excess(em, j, v, N, s, z) - z[e0 + j]
     return max(f, 0.0)
 
 

@@ -28,7 +28,7 @@ from numba import njit
 from ..codes import MAX_STEPS, STEP_TOO_SMALL, SUCCESS
 from ._box import box_solve
 from ._inputs import input_eval
-from ._laws import learned_magnitude
+from ._laws import learned_magnitude, relative_displacement
 from .contracts import RKRun, Rows
 
 REGULARIZED = 0  # compile-time treatment codes of the RK specializations below
@@ -69,14 +69,15 @@ def _normal(Nr, n0, j, z):
 
 
 @njit(cache=True)
-def _slip(fk, fs, sl, j, v):
+def _slip(fk, fs, sl, j, v, L, n, r, z):
     """Element j's slip force (per unit normal force for a load-dependent one; without its
     viscous term) at relative velocity v, signed: Coulomb's ``fk sign(v)``, Stribeck's
     ``sign(v) (fk + (fs - fk) exp(-|v/vs|^delta))``, or a learned law's network (``sl``: the
     slip-law table, `System._slip_table`)."""
-    if sl[3, j] > 0:  # F = s f_scale (w2 . tanh(wv |v| / v_scale + ws s + b1) + b2), s = sign(v)
+    if sl[3, j] > 0:  # a learned law, s = sign(v) (`_laws.learned_magnitude`)
         s = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
-        return s * learned_magnitude(sl, j, abs(v), s)
+        xr = relative_displacement(L, n + j, n, r, z) if sl[7, j] > 0.0 else 0.0
+        return s * learned_magnitude(sl, j, abs(v), s, xr)
     mag = fk[j]
     if sl[0, j] > 0.0:
         mag += (fs[j] - fk[j]) * math.exp(-(abs(v) / sl[0, j]) ** sl[1, j])
@@ -140,7 +141,7 @@ def rhs(t, y, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, sl, eom, eOm, eknots, ecoef
         for j in range(m):
             g = rv[n + j]
             if loaded:
-                F[j] = _slip(fk, fs, sl, j, g) * math.tanh(C * abs(g))
+                F[j] = _slip(fk, fs, sl, j, g, L, n, r, z) * math.tanh(C * abs(g))
                 if ld[j] != 0:
                     F[j] *= _normal(Nr, n0, j, z)
                 F[j] += sl[2, j] * g
@@ -158,7 +159,7 @@ def rhs(t, y, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, sl, eom, eOm, eknots, ecoef
                 ns += 1
                 F[j] = 0.0
             elif loaded:
-                F[j] = _slip(fk, fs, sl, j, g)
+                F[j] = _slip(fk, fs, sl, j, g, L, n, r, z)
                 if ld[j] != 0:
                     F[j] *= _normal(Nr, n0, j, z)
                 F[j] += sl[2, j] * g

@@ -375,12 +375,13 @@ class System:
     def _slip_table(self) -> np.ndarray:
         """The kernels' slip-law table, one column per friction element: rows ``v_stribeck``
         (0: Coulomb), ``delta``, ``viscous``, then a learned law's hidden units (0: none), input
-        and output scales, output bias and weights (`stickslip.learned.LearnedLaw.table_column`)."""
+        and output scales, output bias, displacement scale and weights
+        (`stickslip.learned.LearnedLaw.table_column`)."""
         from ..learned import TABLE_HEAD
 
         fr_el = [e for e in self.elements if isinstance(e, Friction)]
         H = max([e.slip_law.hidden for e in fr_el if e.slip_law is not None], default=0)
-        rows = TABLE_HEAD + 4 * H
+        rows = TABLE_HEAD + 5 * H
         tab = np.zeros((rows, len(fr_el)))
         for j, e in enumerate(fr_el):
             if e.slip_law is not None:

@@ -1,7 +1,8 @@
 """MkDocs hook: the gallery. Every script ``examples/*.py`` is run at build time
 (``python SCRIPT OUTDIR``, it writes ``OUTDIR/<name>.png``); each gets a page with its
 docstring, its figure and its code, and ``gallery/index.md`` lists them. A script that fails
-or writes no figure fails the build."""
+or writes no figure fails the build. (A new script also gets its line under ``Gallery`` in
+``mkdocs.yml``'s nav, to appear in the site's navigation.)"""
 
 from __future__ import annotations
 

@@ -295,8 +295,9 @@ def enter(ci, t, y, slot, ne, nx, n2, Pi, Ex, Es, Dr, Ah, x, sv, ga, da, gtol, z
     event functions there: value, slope, zero tolerance and at-zero flag ``za`` (1: within
     rounding, 2: known to start at zero -- ``kz``, the relative velocity of an element that
     just broke away or reversed)."""
-    nsw = 2 * ci.om.size
-    set_harmonics(ci.om, t, sv)
+    om = ci.om  # read once: each read of a tuple's array is an atomic incref/decref pair
+    nsw = 2 * om.size
+    set_harmonics(om, t, sv)
     for i in range(n2):
         s = y[i]
         for k in range(nsw):
@@ -305,7 +306,7 @@ def enter(ci, t, y, slot, ne, nx, n2, Pi, Ex, Es, Dr, Ah, x, sv, ga, da, gtol, z
     x[n2] = 1.0
     poly_state(ci.R, ci.bk, ci.coef, t, x, n2, False)
     for e in range(ne):
-        v, d = value_slope(Ex, Es, Dr, slot, e, x, sv, ci.om, nx)
+        v, d = value_slope(Ex, Es, Dr, slot, e, x, sv, om, nx)
         sc = 0.0
         for i in range(nx):
             sc += abs(Ex[slot, e, i] * x[i])
@@ -413,6 +414,12 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
     hv, hd, hp, ul, rc, rs = w.hv, w.hd, w.hp, w.ul, w.rc, w.rs
     Ec, Bc, Yr, Ex, Es, Ea, Dr = cc.Ec, cc.Bc, cc.Yr, cc.Ex, cc.Es, cc.Ea, cc.Dr
     Ax, Aa, Br, Pi, M2h, M4h, Ah = cc.Ax, cc.Aa, cc.Br, cc.Pi, cc.M2h, cc.M4h, cc.Ah
+    # every array taken out of its tuple once: reading a tuple's array inside the loops costs
+    # an atomic reference-count increment and decrement each time (measured: more than half
+    # of a seed run went to them)
+    l2of, spent, owner2, used2, J2, hc2 = cc.l2of, cc.spent, cc.owner2, cc.used2, cc.J2, cc.hc2
+    rotc, rots, taylor_only, wmax, hcell = cc.rotc, cc.rots, cc.taylor_only, cc.wmax, cc.hcell
+    bk, coef = ci.bk, ci.coef
     m = em.m
     n2 = 2 * em.n
     N = ci.om.size
@@ -421,8 +428,8 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
     nx = n2 + 1 + 4 * R
     om = ci.om
     enter(ci, t, y, slot, ne, nx, n2, Pi, Ex, Es, Dr, Ah, x, sv, ga, da, gtol, za, kz)
-    hc = cc.hcell[slot]
-    forced = cc.taylor_only[slot]
+    hc = hcell[slot]
+    forced = taylor_only[slot]
     # a standard cell: J output intervals (dt_out <= hcell), 1/nsub of one, or hcell
     if record:
         if dt_out <= hc:
@@ -442,7 +449,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
             rc[k] = math.cos(om[k] * dt_out)
             rs[k] = math.sin(om[k] * dt_out)
     cost2 = 60.0 * nx * nx * nx + J * n2 * (nx + nsw) * nx
-    tknot = next_knot(R, ci.bk, t) if R > 0 else np.inf
+    tknot = next_knot(R, bk, t) if R > 0 else np.inf
     isub = 0  # with nsub > 1: sub-cells done in the current output interval
     if record and nsub > 1:
         T0 = gridtime(kg - 1, nint, t0, t1, dt_out)
@@ -487,28 +494,28 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
             counters[0] = n_cells
             return STEP_TOO_SMALL, t, nrow, kg, False
         # ---- propagate: cached propagators (standard cells) or the Taylor series -----------
-        l2 = cc.l2of[slot]
+        l2 = l2of[slot]
         use2 = aligned and not forced and abs(h - hstd) <= 1e-12 * hstd
-        if use2 and l2 < 0 and (cc.spent[slot] >= cost2 or cost2 <= CHEAP2):
+        if use2 and l2 < 0 and (spent[slot] >= cost2 or cost2 <= CHEAP2):
             # the mode has paid for its cached propagators (ski rental), or they are cheap
             l2 = 0
-            for q in range(cc.owner2.size):
-                if cc.owner2[q] < 0:
+            for q in range(owner2.size):
+                if owner2[q] < 0:
                     l2 = q
                     break
-                if cc.used2[q] < cc.used2[l2]:
+                if used2[q] < used2[l2]:
                     l2 = q
-            if cc.owner2[l2] >= 0:
-                cc.l2of[cc.owner2[l2]] = -1
-            cc.owner2[l2] = slot
-            cc.l2of[slot] = l2
-            cc.J2[l2] = J if (record and nsub == 1) else 1
-            cc.hc2[l2] = hstd
-            mode_level2(slot, l2, nx, n2, N, dt_out, cc.J2[l2], hstd, om, cc)
+            if owner2[l2] >= 0:
+                l2of[owner2[l2]] = -1
+            owner2[l2] = slot
+            l2of[slot] = l2
+            J2[l2] = J if (record and nsub == 1) else 1
+            hc2[l2] = hstd
+            mode_level2(slot, l2, nx, n2, N, dt_out, J2[l2], hstd, om, cc)
             counters[6] += 1
         use2 = use2 and l2 >= 0
         if l2 >= 0:
-            cc.used2[l2] = n_cells
+            used2[l2] = n_cells
         K = 0
         if use2:
             for i in range(nx):
@@ -517,8 +524,8 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
                     v += Ec[l2, i, k] * x[k]
                 xb[i] = v
             for k in range(N):
-                c = cc.rotc[l2, k]
-                s_ = cc.rots[l2, k]
+                c = rotc[l2, k]
+                s_ = rots[l2, k]
                 a = sv[2 * k]
                 b = sv[2 * k + 1]
                 sb[2 * k] = a * c + b * s_
@@ -531,9 +538,9 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
                     v += Bc[l2, i, k] * abs(x[k])
                 xbar[i] = v
         else:
-            K = taylor(Ax, Br, cc.taylor_only, cc.wmax, slot, x, sv, om, h, X, nx, n2)
+            K = taylor(Ax, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2)
             counters[7] += 1
-            cc.spent[slot] += K * nx * nx
+            spent[slot] += K * nx * nx
             for i in range(nx):
                 v = 0.0
                 a = 0.0
@@ -546,7 +553,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
         if R > 0:
             # the generator exactly from the coefficients (no drift); at a knot the piece that
             # ends there (its left limit) -- the next piece is taken on below
-            poly_state(R, ci.bk, ci.coef, tb, xb, n2, tb == tknot)
+            poly_state(R, bk, coef, tb, xb, n2, tb == tknot)
         # ---- the exclusion test --------------------------------------------------------------
         # a function is excluded on the cell when the cubic Hermite interpolant of its values
         # and slopes at both ends stays above the largest error the interpolant can make,
@@ -574,7 +581,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
         estar = -1
         if need:
             if K == 0:
-                K = taylor(Ax, Br, cc.taylor_only, cc.wmax, slot, x, sv, om, h, X, nx, n2)
+                K = taylor(Ax, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2)
             counters[8] += 1
             abs_taylor(Aa, slot, x, h, Xa, K, nx)
             for e in range(ne):
@@ -588,7 +595,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
         te = tb if sig < 0.0 else min(t + sig * h, tb)
         # ---- output rows inside the cell (up to the event) --------------------------------
         if record:
-            if use2 and cc.J2[l2] > 1:
+            if use2 and J2[l2] > 1:
                 nj = 0
                 for j in range(1, J):
                     tj = gridtime(kg + nj, nint, t0, t1, dt_out)
@@ -624,7 +631,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
                         ys[nrow + nj, i] = v
                     ts[nrow + nj] = tj
                     nj += 1
-                cc.spent[slot] += nj * n2 * (K + nsw + 20 * N)  # what cached rows would save
+                spent[slot] += nj * n2 * (K + nsw + 20 * N)  # what cached rows would save
             for r_ in range(nrow, nrow + nj):
                 for q in range(m):
                     ms[r_, q] = mode[q]
@@ -700,7 +707,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
             for e in range(ne):
                 kz[e] = False
             enter(ci, t, y, slot, ne, nx, n2, Pi, Ex, Es, Dr, Ah, x, sv, ga, da, gtol, za, kz)
-            tknot = next_knot(R, ci.bk, t)
+            tknot = next_knot(R, bk, t)
             jump = False
             for e in range(ne):
                 # pushed below zero by a jump of the input (gb: the value before the knot);

@@ -128,6 +128,7 @@ def _solve(kind, em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells, 
     nx = n2 + 1 + 4 * ci.R
     span = t1 - t0
     mc = new_mode_cache(n, m, nz, slots)
+    nev, einfo, Acc, Gi = mc.nev, mc.einfo, mc.Acc, mc.Gi  # read once (`_closed.advance`)
     closed = kind == CLOSED
     cc = CD.new_closed_cache(slots if closed else 1, slots2 if closed else 1, nx, n2, N,
                              ne_max, CD.JMAX - 1 if (record and closed) else 1)
@@ -182,13 +183,13 @@ def _solve(kind, em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells, 
     counters[C_MISSES] += 1
     if closed:
         CD.mode_closed(slot, em, ci, mc, cc, span)
-    diag[0] = max(diag[0], project(z, slot, mode, em, mc.Gi, gw))
+    diag[0] = max(diag[0], project(z, slot, mode, em, Gi, gw))
     for i in range(n2):
         y[i] = z[i]
     # an element that starts slipping from rest starts its relative velocity at zero
-    for e in range(mc.nev[slot]):
-        j = mc.einfo[slot, e, 0]
-        kz[e] = mc.einfo[slot, e, 1] == EV_ZERO and at_rest(em, j, z)
+    for e in range(nev[slot]):
+        j = einfo[slot, e, 0]
+        kz[e] = einfo[slot, e, 1] == EV_ZERO and at_rest(em, j, z)
     _put_row(ts, ys, ms, isev, 0, t, y, mode, n2, m, False)
     nrow = 1
     kg = 1  # the next output row
@@ -197,10 +198,10 @@ def _solve(kind, em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells, 
     t_last = -np.inf
     while status == SUCCESS:
         # ---- advance to the next event (or the end) ----------------------------------------
-        ne = mc.nev[slot]
+        ne = nev[slot]
         if closed:
             res = CL.advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode,
-                             slot, ne, mc.einfo, cc, cw, za, kz, fire, torn, ts, ys, ms, isev,
+                             slot, ne, einfo, cc, cw, za, kz, fire, torn, ts, ys, ms, isev,
                              nrow, kg, counters)
         else:
             res = NU.advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode,
@@ -217,7 +218,7 @@ def _solve(kind, em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells, 
             fired[j] = FIRED_NONE
         for e in range(ne):
             if fire[e]:
-                fired[mc.einfo[slot, e, 0]] = fired_flag(mc.einfo[slot, e, 1])
+                fired[einfo[slot, e, 0]] = fired_flag(einfo[slot, e, 1])
         for j in range(m):
             # torn loose (or reversed) by an input's velocity jump: decided from its velocity
             if torn[j]:
@@ -235,7 +236,7 @@ def _solve(kind, em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells, 
         # zero from below no re-contact: judged by its slope in the mode before the event
         for j in range(m):
             if fired[j] == FIRED_LIFT or fired[j] == FIRED_CONTACT:
-                dn, sc = normal_slope(em, mc.Acc, slot, j, z)
+                dn, sc = normal_slope(em, Acc, slot, j, z)
                 if (fired[j] == FIRED_LIFT and dn >= -TOUCH_ULPS * EPS * sc) or (
                         fired[j] == FIRED_CONTACT and dn <= TOUCH_ULPS * EPS * sc):
                     fired[j] = FIRED_NONE
@@ -281,7 +282,7 @@ def _solve(kind, em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells, 
                 counters[C_BUILDS] += 1
                 if closed:
                     CD.mode_closed(slot, em, ci, mc, cc, span)
-            diag[0] = max(diag[0], project(z, slot, mode, em, mc.Gi, gw))
+            diag[0] = max(diag[0], project(z, slot, mode, em, Gi, gw))
             for i in range(n2):
                 y[i] = z[i]
             if record:
@@ -294,9 +295,9 @@ def _solve(kind, em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells, 
         # drove it through rest (it then starts away from zero), or it touched down from
         # lift-off while moving (its velocity is then whatever it is: deflating it made a
         # false "comes to rest" root where the velocity came back to its touchdown value)
-        for e in range(mc.nev[slot]):
-            j = mc.einfo[slot, e, 0]
-            kz[e] = (mc.einfo[slot, e, 1] == EV_ZERO and mode[j] != mode_prev[j]
+        for e in range(nev[slot]):
+            j = einfo[slot, e, 0]
+            kz[e] = (einfo[slot, e, 1] == EV_ZERO and mode[j] != mode_prev[j]
                      and (mode_prev[j] == STICK or fired[j] != FIRED_NONE)
                      and fired[j] != FIRED_TORN
                      and (mode_prev[j] != LIFTED or at_rest(em, j, z)))

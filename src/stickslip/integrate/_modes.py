@@ -103,7 +103,8 @@ def fill_z(t, y, n2, ki, z, em, mode):
         z[i] = y[i]
     input_eval(ki.om, ki.Om, ki.knots, ki.coef, ki.delays, t, z, n2)
     z[z.size - 1] = 1.0
-    slip_columns(em, z, mode)
+    if em.vd != 0:
+        slip_columns(em, z, mode)
 
 
 @njit(cache=True)
@@ -382,19 +383,24 @@ def select_modes(z, mode_old, fired, em, mode_new, fb, ib, Gw, Fw, aw):
     Writes ``mode_new``; returns the number of box solves, or -1 if one failed.
     """
     m = em.m
+    # the model's rows out of their tuple once: each read of a tuple's array costs an atomic
+    # reference-count increment and decrement (`_closed.advance`)
+    Gz, Nz, load, C0, G, Ls, Lk = em.Gz, em.Nz, em.load, em.C0, em.G, em.Ls, em.Lk
+    vd = em.vd
     for j in range(m):
-        g = rowdot(em.Gz, j, z)
-        nrm = rowdot(em.Nz, j, z)
-        if em.load[j] != 0 and (fired[j] == FIRED_LIFT or (
+        g = rowdot(Gz, j, z)
+        nrm = rowdot(Nz, j, z)
+        if load[j] != 0 and (fired[j] == FIRED_LIFT or (
                 mode_old[j] == LIFTED and fired[j] != FIRED_CONTACT)
-                or nrm < -TOL_ULPS * EPS * rowscale(em.Nz, j, z)):
+                or nrm < -TOL_ULPS * EPS * rowscale(Nz, j, z)):
             mode_new[j] = LIFTED
         elif fired[j] == FIRED_UP:
             mode_new[j] = 1
         elif fired[j] == FIRED_DOWN:
             mode_new[j] = -1
         elif fired[j] == FIRED_START or fired[j] == FIRED_TORN or mode_old[j] == LIFTED:
-            mode_new[j] = STICK if at_rest(em, j, z) else (1 if g > 0.0 else -1)
+            at_rest_j = abs(g) <= TOL_ULPS * EPS * rowscale(Gz, j, z)  # (`at_rest`)
+            mode_new[j] = STICK if at_rest_j else (1 if g > 0.0 else -1)
         elif fired[j] == FIRED_NONE and mode_old[j] != STICK:
             mode_new[j] = mode_old[j]
         else:
@@ -406,22 +412,23 @@ def select_modes(z, mode_old, fired, em, mode_new, fb, ib, Gw, Fw, aw):
             if mode_new[j] == STICK or mode_new[j] == LIFTED:
                 Fw[j] = 0.0
             else:
-                Fw[j] = mode_new[j] * kinetic_force(em, j, z, mode_new[j])
+                Fw[j] = mode_new[j] * (kinetic_force(em, j, z, mode_new[j]) if vd != 0
+                                       else max(rowdot(Lk, j, z), 0.0))
         cmax = 0.0
         for j in range(m):
             if mode_new[j] == STICK:
-                c = rowdot(em.C0, j, z)
-                cmax = max(cmax, rowscale(em.C0, j, z))
+                c = rowdot(C0, j, z)
+                cmax = max(cmax, rowscale(C0, j, z))
                 for i in range(m):
-                    c -= em.G[j, i] * Fw[i]
-                    cmax = max(cmax, abs(em.G[j, i] * Fw[i]))
+                    c -= G[j, i] * Fw[i]
+                    cmax = max(cmax, abs(G[j, i] * Fw[i]))
                 ib[0, ns] = j
                 fb[0, ns] = c
-                fb[1, ns] = max(rowdot(em.Ls, j, z), 0.0)
+                fb[1, ns] = max(rowdot(Ls, j, z), 0.0)
                 ns += 1
         if ns == 0:
             break
-        it = box_solve(em.G, ns, fb, ib, Gw)
+        it = box_solve(G, ns, fb, ib, Gw)
         nsolve += 1
         if it < 0:
             return -1
@@ -433,7 +440,7 @@ def select_modes(z, mode_old, fired, em, mode_new, fb, ib, Gw, Fw, aw):
             j = ib[0, a]
             acc = fb[0, a]
             for b in range(ns):
-                acc -= em.G[j, ib[0, b]] * fb[2, b]
+                acc -= G[j, ib[0, b]] * fb[2, b]
             aw[a] = acc
             f = fb[2, a]
             lim = fb[1, a]

@@ -68,7 +68,8 @@ def _z(t, tp, y, n2, ki, z, em, mode):
         z[i] = y[i]
     input_eval_piece(ki.om, ki.Om, ki.knots, ki.coef, ki.delays, t, tp, z, n2)
     z[z.size - 1] = 1.0
-    slip_columns(em, z, mode)
+    if em.vd != 0:
+        slip_columns(em, z, mode)
 
 
 @njit(cache=True)

@@ -1,6 +1,6 @@
 """The long fuzz profile: ``tests/property_checks.check`` on many random structures.
 
-    .venv/bin/python benchmarks/fuzz.py [--n 10000] [--seed 0] [--jobs 2]
+    .venv/bin/python benchmarks/fuzz.py [--n 10000] [--seed 0] [--jobs 2] [--start K]
 
 Draws structures (1-3 bodies with and without pitch, springs, dampers, 1-4 friction elements
 between random points, a delayed second input, static = kinetic or 0.7, a load-dependent
@@ -9,6 +9,10 @@ Exact's energy balance <= 1e-10, Exact against the independent reference (or the
 propagator for a load-dependent element), Karnopp converging (static = kinetic). Prints a
 summary (also when stopped with Ctrl-C); every failure with its parameters, so that it can
 be replayed: ``check(**parameters)`` from ``tests/property_checks.py``.
+
+The draws are a fixed sequence for a seed, so a long run can be done in parts: ``--start K``
+runs draws K..n-1 (a run stopped after K structures continues there). About 1.3 CPU-seconds a
+structure (two thirds in the Python/scipy reference): 10⁴ take about 3.6 CPU-hours.
 """
 
 from __future__ import annotations
@@ -62,9 +66,15 @@ def main() -> None:
     ap.add_argument("--n", type=int, default=10_000)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--jobs", type=int, default=1, help="worker processes")
+    ap.add_argument("--start", type=int, default=0, help="first draw to run (resume a run)")
     args = ap.parse_args()
+    if not 0 <= args.start < args.n:
+        ap.error(f"--start ({args.start}) must be in 0..{args.n - 1}")
+    # Ctrl-C (or `kill -INT`) prints the summary, also in a background job, which a shell
+    # without job control starts with SIGINT ignored
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     rng = np.random.default_rng(args.seed)
-    draws = [_draw(rng) for _ in range(args.n)]  # the same draws for any --jobs
+    draws = [_draw(rng) for _ in range(args.n)][args.start:]  # the same for any --jobs
     tally = collections.Counter()
     worst = collections.defaultdict(float)
     failures = []
@@ -86,16 +96,16 @@ def main() -> None:
             elif outcome.startswith("FAILED"):
                 failures.append((kw, value))
                 print(f"failure {kw}: {value}", file=sys.stderr, flush=True)
-            if done % 100 == 0:
-                print(f"{done}/{args.n} in {time.perf_counter() - tic:.0f} s: {dict(tally)}",
-                      file=sys.stderr, flush=True)
+            if (args.start + done) % 100 == 0:
+                print(f"{args.start + done}/{args.n} in {time.perf_counter() - tic:.0f} s: "
+                      f"{dict(tally)}", file=sys.stderr, flush=True)
     except KeyboardInterrupt:  # stopped early: the summary of what ran
         print(f"interrupted after {done} structures", file=sys.stderr)
     finally:
         if pool:
             pool.terminate()
-    print(f"## fuzz: {done} of {args.n} structures (seed {args.seed}) in "
-          f"{time.perf_counter() - tic:.0f} s")
+    print(f"## fuzz: {done} structures, draws {args.start}..{args.start + done - 1} of "
+          f"{args.n} (seed {args.seed}), in {time.perf_counter() - tic:.0f} s")
     for k, v in sorted(tally.items()):
         print(f"- {k}: {v}")
     for k, v in sorted(worst.items()):

@@ -93,6 +93,7 @@ def main() -> None:
                         worst[k] = max(worst[k], v)
                     elif isinstance(v, str):
                         tally[f"cross-check {v}"] += 1
+                        print(f"note: {k} {v} for {kw}", file=sys.stderr, flush=True)
             elif outcome.startswith("FAILED"):
                 failures.append((kw, value))
                 print(f"failure {kw}: {value}", file=sys.stderr, flush=True)

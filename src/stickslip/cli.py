@@ -163,7 +163,7 @@ def simulate(ctx, treatment, amplitude, omega, track_file, t_end, rtol, atol, et
     from . import Harmonic, seed_2dof
     from . import simulate as run
     from .errors import check_finite, check_positive
-    from .io import atomic_write, check_distinct, check_writable
+    from .io import check_distinct, check_writable, write_json
     from .treatments import make_treatment
 
     # validate here too, so that each message names the command-line option
@@ -244,8 +244,7 @@ def simulate(ctx, treatment, amplitude, omega, track_file, t_end, rtol, atol, et
     if res is not None:
         res.to_csv(out)
         if summary is not None:
-            with atomic_write(summary) as tmp, open(tmp, "w") as fh:
-                json.dump(res.summary(), fh, indent=2)
+            write_json(summary, res.summary())
         st = res.stats
         sf = ", ".join(f"{k} {v:.1%}" for k, v in res.summary()["stick_fraction"].items())
         click.echo(f"{tr.name}: {st.status}, {st.n_steps} steps ({st.n_rejected} rejected), "

@@ -314,20 +314,14 @@ def fit_file(loops, law, out, *, free=None, fixed=None) -> Fit:
     ``fit.json`` (parameters with standard errors and units, fixed values, rms, R^2),
     ``fit.png`` (measured against fitted loops, residuals) and ``fit.csv`` (per sample:
     ``t`` s, ``x`` m, ``F`` N measured, ``F_fit`` N, ``residual`` N, empty where left out)."""
-    import json
-
-    from .io import atomic_write
+    from .io import atomic_write, output_dir, write_json
     from .plotting import save_png
 
     t, x, F = read_loops(loops)
     fit = fit_law(law, t, x, F, free=free, fixed=fixed)
-    outdir = Path(out)
-    if outdir.exists() and not outdir.is_dir():
-        raise ModelError(f"`out` ({str(outdir)!r}) is a file: give a directory.")
-    outdir.mkdir(parents=True, exist_ok=True)
-    info = {**fit.to_dict(), "loops": str(loops), "n_samples": int(t.size)}
-    with atomic_write(outdir / "fit.json") as tmp:
-        Path(tmp).write_text(json.dumps(info, indent=2), encoding="utf-8")
+    outdir = output_dir(out)
+    write_json(outdir / "fit.json", {**fit.to_dict(), "loops": str(loops),
+                                     "n_samples": int(t.size)})
     Ff = fit.law.response(t, x)
     with atomic_write(outdir / "fit.csv") as tmp, open(tmp, "w", newline="") as fh:
         w = csv.writer(fh)

@@ -86,3 +86,29 @@ def atomic_write(path):
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
+
+
+def write_text(path, text: str) -> None:
+    """Write ``text`` (UTF-8) to ``path`` atomically (`atomic_write`)."""
+    with atomic_write(path) as tmp:
+        Path(tmp).write_text(text, encoding="utf-8")
+
+
+def write_json(path, obj) -> None:
+    """Write ``obj`` as indented JSON to ``path`` atomically."""
+    import json
+
+    write_text(path, json.dumps(obj, indent=2))
+
+
+def output_dir(out, argument: str = "out") -> Path:
+    """The output directory ``out``, created if missing; a file there or a directory that
+    cannot be written is a `ModelError` naming ``argument``."""
+    p = Path(out)
+    if p.exists() and not p.is_dir():
+        raise ModelError(f"`{argument}` ({str(out)!r}) is a file: give a directory.")
+    p.mkdir(parents=True, exist_ok=True)
+    if not os.access(p, os.W_OK):
+        raise ModelError(f"`{argument}` ({str(out)!r}) is not writable: choose another "
+                         "directory.")
+    return p

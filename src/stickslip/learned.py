@@ -145,10 +145,9 @@ class LearnedLaw:
             raise ModelError(f"not a learned law: missing or bad entry {exc}.") from None
 
     def to_file(self, path) -> None:
-        from .io import atomic_write
+        from .io import write_json
 
-        with atomic_write(path) as tmp:
-            Path(tmp).write_text(json.dumps(self.to_dict(), indent=2), encoding="utf-8")
+        write_json(path, self.to_dict())
 
     @classmethod
     def from_file(cls, path) -> LearnedLaw:
@@ -232,22 +231,16 @@ def fit_learned_file(loops, out, *, hidden: int = 16, holdout: float = 0.25,
     and ``fit.png`` (measured and learned force against relative velocity, held-out samples
     apart)."""
     from .identify import read_loops
-    from .io import atomic_write
+    from .io import output_dir, write_json
     from .plotting import save_png
 
     t, x, F = read_loops(loops)
     fit = fit_learned(t, x, F, hidden=hidden, holdout=holdout, seed=seed,
                       displacement=displacement)
-    outdir = Path(out)
-    if outdir.exists() and not outdir.is_dir():
-        raise ModelError(f"`out` ({str(outdir)!r}) is a file: give a directory.")
-    outdir.mkdir(parents=True, exist_ok=True)
+    outdir = output_dir(out)
     fit.law.to_file(outdir / "learned.json")
-    with atomic_write(outdir / "fit.json") as tmp:
-        Path(tmp).write_text(json.dumps({**fit.to_dict(), "loops": str(loops),
-                                         "hidden": hidden, "holdout": holdout,
-                                         "displacement": displacement}, indent=2),
-                             encoding="utf-8")
+    write_json(outdir / "fit.json", {**fit.to_dict(), "loops": str(loops), "hidden": hidden,
+                                     "holdout": holdout, "displacement": displacement})
     save_png(_figure(fit, t, x, F, holdout), outdir / "fit.png")
     return fit
 

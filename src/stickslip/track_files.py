@@ -32,15 +32,15 @@ needed. Errors name the file, the key and the fix.
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-from .errors import ModelError
+from ._toml import read
 
 FORMAT = "stickslip-track/1"
 UNITS = {"length": "m", "speed": "m/s"}
 _RANDOM = {"psd", "wavelengths", "harmonics", "seed"}
+#: defect type -> (required keys, optional keys)
 _DEFECT = {"cosine": ({"position", "length", "depth"}, set()),
            "joint": ({"position", "depth"}, {"half_length"})}
 _MEASURED = {"csv", "spacing", "shortest_wavelength"}
@@ -66,88 +66,47 @@ def read_track(path) -> TrackFile:
     from .track import ProfileSum, RandomProfile, cosine_defect, joint_dip, parse_track
     from .track import read_profile_csv
 
-    p = Path(path)
-    try:
-        doc = tomllib.loads(p.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ModelError(f"cannot read the track file {str(p)!r}: {exc.strerror}.") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ModelError(f"{p}: not valid TOML ({exc}).") from None
-
-    def err(key, what):
-        return ModelError(f"{p}: `{key}` {what}")
-
-    def build(key, f, *a, **kw):
-        try:
-            return f(*a, **kw)
-        except ModelError as exc:
-            raise err(key, f"is invalid: {exc}") from None
-        except TypeError as exc:
-            raise err(key, f"has a value of the wrong type ({exc}).") from None
-
-    if doc.get("format", FORMAT) != FORMAT:
-        raise err("format", f"is {doc.get('format')!r}: this stickslip reads {FORMAT!r}.")
-    known = {"format", "units", "speed", "random", "defect", "measured"}
-    for k in doc:
-        if k not in known:
-            raise err(k, f"is not a key of a track file (keys: {', '.join(sorted(known))}).")
-    units = doc.get("units", UNITS)
-    if not isinstance(units, dict):
-        raise err("units", "must be a table (length, speed).")
-    for k, v in units.items():
-        if UNITS.get(k) != v:
-            si = ", ".join(f"{a} in {b!r}" for a, b in UNITS.items())
-            raise err(f"units.{k}", f"is {v!r}: track files are SI ({si}); convert the values.")
+    doc, w = read(path, "track file")
+    w.header(doc, FORMAT, UNITS, {"format", "units", "speed", "random", "defect", "measured"},
+             "track file")
     speed = doc.get("speed")
     if speed is not None and (isinstance(speed, bool) or not isinstance(speed, (int, float))
                               or not speed > 0):
-        raise err("speed", f"is {speed!r}: give the running speed in m/s (> 0), or omit it.")
+        raise w.error("speed", f"is {speed!r}: give the running speed in m/s (> 0), or omit "
+                               "it.")
     parts, what = [], []
     if "random" in doc:
-        r = _table(doc["random"], "random", _RANDOM, {"psd"}, err)
-        psd = build("random.psd", parse_track, r["psd"])
+        r = w.table(doc["random"], "random", _RANDOM, ("psd",))
+        psd = w.build("random.psd", parse_track, r["psd"])
         wl = tuple(r.get("wavelengths", (2.0, 100.0)))
         n, seed = r.get("harmonics", 200), r.get("seed", 0)
-        parts.append(build("random", RandomProfile, psd, wl, n, seed))
+        parts.append(w.build("random", RandomProfile, psd, wl, n, seed))
         what.append(f"{r['psd']} (wavelengths {wl[0]:g}-{wl[1]:g} m, {n} harmonics, "
                     f"seed {seed})")
     defects = doc.get("defect", [])
     if not isinstance(defects, list):
-        raise err("defect", "must be an array of tables ([[defect]]).")
+        raise w.error("defect", "must be an array of tables ([[defect]]).")
     for i, d in enumerate(defects):
         key = f"defect[{i}]"
         if not isinstance(d, dict):
-            raise err(key, "must be a table.")
+            raise w.error(key, "must be a table.")
         kind = d.get("type")
         if kind not in _DEFECT:
-            raise err(f"{key}.type", f"is {kind!r}: choose from {', '.join(_DEFECT)}.")
+            raise w.error(f"{key}.type", f"is {kind!r}: choose from {', '.join(_DEFECT)}.")
         req, opt = _DEFECT[kind]
-        d = _table({k: v for k, v in d.items() if k != "type"}, key, req | opt, req, err)
-        f = cosine_defect if kind == "cosine" else joint_dip
-        parts.append(build(key, f, **d))
+        d = w.table({k: v for k, v in d.items() if k != "type"}, key, req | opt, req)
+        parts.append(w.build(key, cosine_defect if kind == "cosine" else joint_dip, **d))
         what.append(f"{kind} {'dip' if d['depth'] > 0 else 'bump'} at {d['position']:g} m")
     if "measured" in doc:
-        mt = _table(doc["measured"], "measured", _MEASURED, {"csv"}, err)
+        mt = w.table(doc["measured"], "measured", _MEASURED, ("csv",))
         csv = Path(mt.pop("csv"))
-        csv = csv if csv.is_absolute() else p.parent / csv
+        csv = csv if csv.is_absolute() else Path(path).parent / csv
         if mt.get("shortest_wavelength", 1.0) == 0:
             mt["shortest_wavelength"] = None
-        parts.append(build("measured", read_profile_csv, csv, **mt))
+        parts.append(w.build("measured", read_profile_csv, csv, **mt))
         what.append(f"measured {csv.name}")
     if not parts:
-        raise err("random", "is missing, and so are [[defect]] and [measured]: a track needs "
-                  "at least one of them.")
+        raise w.error("random", "is missing, and so are [[defect]] and [measured]: a track "
+                                "needs at least one of them.")
     return TrackFile(ProfileSum(tuple(parts)), None if speed is None else float(speed),
                      " + ".join(what))
-
-
-def _table(t, key, allowed, required, err) -> dict:
-    if not isinstance(t, dict):
-        raise err(key, "must be a table.")
-    for k in t:
-        if k not in allowed:
-            raise err(f"{key}.{k}", f"is not a key here (keys: {', '.join(sorted(allowed))}).")
-    for k in required:
-        if k not in t:
-            raise err(f"{key}.{k}", "is missing.")
-    return dict(t)

@@ -41,9 +41,9 @@ Errors name the file, the key (``element[3].k``) and the fix.
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 
+from .._toml import Where, read, sha256 as file_sha256
 from ..errors import ModelError, check_positive
 from .components import (
     Body, BodyPoint, Damper, FrictionElement, Load, LoadedFriction, Spring, TrackPoint,
@@ -63,16 +63,6 @@ TYPES = {
                          "viscous": 0.0}),
 }
 _TYPE_OF = {cls: name for name, (cls, _, _) in TYPES.items()}
-
-
-class _Where:
-    """Error messages that name the file and the key."""
-
-    def __init__(self, path):
-        self.path = str(path)
-
-    def error(self, key: str, what: str) -> ModelError:
-        return ModelError(f"{self.path}: `{key}` {what}")
 
 
 def system_to_dict(system: System, speed=None) -> dict:
@@ -129,67 +119,46 @@ def write_system(system: System, path, speed=None) -> None:
     positions in m (`system_to_dict`)."""
     import tomli_w
 
-    from ..io import atomic_write
+    from ..io import write_text
 
     text = ("# stickslip model file: SI units (kg, kg m^2, m, N/m, N s/m, N, m/s, s)\n"
             + tomli_w.dumps(system_to_dict(system, speed)))
-    with atomic_write(path) as tmp:
-        Path(tmp).write_text(text, encoding="utf-8")
+    write_text(path, text)
 
 
 def read_system(path, speed=None) -> System:
     """Read a TOML model file (module docstring; ``speed`` in m/s for a file with
     ``input_positions``); errors name the file and the key."""
-    p = Path(path)
-    w = _Where(p)
-    try:
-        doc = tomllib.loads(p.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ModelError(f"cannot read the model file {str(p)!r}: {exc.strerror}.") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ModelError(f"{p}: not valid TOML ({exc}).") from None
+    doc, w = read(path, "model file")
     return system_from_dict(doc, w, speed)
 
 
 def system_from_dict(doc: dict, where=None, speed=None) -> System:
     """A `System` from a model file's document (``where``: for the messages; ``speed``: for
     ``input_positions``)."""
-    w = where or _Where("<model>")
-    if doc.get("format", FORMAT) != FORMAT:
-        raise w.error("format", f"is {doc.get('format')!r}: this stickslip reads {FORMAT!r}.")
-    units = doc.get("units", UNITS)
-    if not isinstance(units, dict):
-        raise w.error("units", "must be a table (mass, length, force, time).")
-    for k, v in units.items():
-        if k not in UNITS:
-            raise w.error(f"units.{k}", f"is not a unit this file format has ({', '.join(UNITS)}).")
-        if v != UNITS[k]:
-            raise w.error(f"units.{k}", f"is {v!r}: model files are SI, {k} in {UNITS[k]!r} "
-                                        "(convert the values).")
-    known = {"format", "units", "input_delays", "input_positions", "body", "element"}
-    for k in doc:
-        if k not in known:
-            raise w.error(k, f"is not a key of a model file (keys: {', '.join(sorted(known))}).")
+    w = where or Where("<model>")
+    w.header(doc, FORMAT, UNITS, {"format", "units", "input_delays", "input_positions", "body",
+                                  "element"}, "model file")
     bodies = []
     for i, b in enumerate(_tables(doc, "body", w)):
         key = f"body[{i}]"
-        _only(b, {"name", "mass", "pitch_inertia", "coordinate"}, key, w)
-        bodies.append(_build(Body, key, w, name=_need(b, "name", key, w),
-                             mass=_need(b, "mass", key, w),
-                             pitch_inertia=b.get("pitch_inertia"),
-                             coordinate=b.get("coordinate")))
+        w.only(b, {"name", "mass", "pitch_inertia", "coordinate"}, key)
+        bodies.append(w.build(key, Body, name=w.need(b, "name", key),
+                              mass=w.need(b, "mass", key),
+                              pitch_inertia=b.get("pitch_inertia"),
+                              coordinate=b.get("coordinate")))
     names = {b.name for b in bodies}
     elements = []
     for i, e in enumerate(_tables(doc, "element", w)):
         key = f"element[{i}]"
-        kind = _need(e, "type", key, w)
+        kind = w.need(e, "type", key)
         if kind not in TYPES:
             raise w.error(f"{key}.type", f"is {kind!r}: choose from {', '.join(TYPES)}.")
         cls, req, opt = TYPES[kind]
         allowed = {"type", "name", "p", "q", *req, *opt} | ({"load"} if kind ==
                                                            "loaded_friction" else set())
-        _only(e, allowed, key, w)
-        kw = {k: _need(e, k, key, w) for k in ("name", *req)}
+        w.only(e, allowed, key)
+        kw = {k: w.need(e, k, key) for k in ("name", *req)}
         kw.update({k: e[k] for k in opt if k in e})
         kw["p"] = _read_point(e.get("p"), f"{key}.p", names, w)
         kw["q"] = _read_point(e.get("q"), f"{key}.q", names, w)
@@ -197,13 +166,13 @@ def system_from_dict(doc: dict, where=None, speed=None) -> System:
             terms = e.get("load", [])
             if not isinstance(terms, list):
                 raise w.error(f"{key}.load", "must be a list of {element, coef, of} tables.")
-            kw["load"] = tuple(_build(Load, f"{key}.load[{k}]", w, **t) if isinstance(t, dict)
+            kw["load"] = tuple(w.build(f"{key}.load[{k}]", Load, **t) if isinstance(t, dict)
                                else _bad(w, f"{key}.load[{k}]")
                                for k, t in enumerate(terms))
-        elements.append(_build(cls, key, w, **kw))
+        elements.append(w.build(key, cls, **kw))
     delays = _delays(doc, w, speed)
-    return _build(System, "element", w, bodies=tuple(bodies), elements=tuple(elements),
-                  input_delays=None if delays is None else tuple(delays))
+    return w.build("element", System, bodies=tuple(bodies), elements=tuple(elements),
+                   input_delays=None if delays is None else tuple(delays))
 
 
 def _delays(doc, w, speed):
@@ -240,43 +209,18 @@ def _tables(doc, name, w) -> list:
     return t
 
 
-def _need(table, k, key, w):
-    if k not in table:
-        raise w.error(f"{key}.{k}", "is missing.")
-    return table[k]
-
-
-def _only(table, allowed, key, w) -> None:
-    for k in table:
-        if k not in allowed:
-            raise w.error(f"{key}.{k}", f"is not a key here (keys: {', '.join(sorted(allowed))}).")
-
-
 def _read_point(p, key, names, w):
     if not isinstance(p, dict):
         raise w.error(key, "must be a table: { body = \"NAME\", x = 0.0 } or { input = 0 }.")
     if "input" in p:
-        _only(p, {"input"}, key, w)
-        return _build(TrackPoint, key, w, input=p["input"])
-    _only(p, {"body", "x"}, key, w)
-    body = _need(p, "body", key, w)
+        w.only(p, {"input"}, key)
+        return w.build(key, TrackPoint, input=p["input"])
+    w.only(p, {"body", "x"}, key)
+    body = w.need(p, "body", key)
     if body not in names:
         raise w.error(f"{key}.body", f"is {body!r}, not a body of the file "
                                      f"({', '.join(sorted(names))}): a dangling point.")
-    return _build(BodyPoint, key, w, body=body, x=p.get("x", 0.0))
-
-
-def _build(cls, key, w, **kw):
-    """``cls(**kw)``, its `ModelError` prefixed with the file and the key."""
-    try:
-        return cls(**kw)
-    except ModelError as exc:
-        raise w.error(key, f"({cls.__name__}): {exc}") from None
-    except TypeError as exc:
-        raise w.error(key, f"({cls.__name__}): {exc}") from None
-
-
-__all__ = ["read_system", "system_from_dict", "system_to_dict", "write_system"]
+    return w.build(key, BodyPoint, body=body, x=p.get("x", 0.0))
 
 
 def file_factory(path):
@@ -286,27 +230,20 @@ def file_factory(path):
     not a resumed one) and refuses a file that has changed since. Workers read the file, so
     on a remote Dask cluster it must be at that path on every worker."""
     import functools
-    import hashlib
 
     p = Path(path).resolve()
-    try:
-        digest = hashlib.sha256(p.read_bytes()).hexdigest()
-    except OSError as exc:
-        raise ModelError(f"cannot read the model file {str(path)!r}: {exc.strerror}.") from None
+    digest = file_sha256(path, "model file")
     return functools.partial(system_file, path=str(p), sha256=digest)
 
 
 def system_file(*, path: str, sha256: str, speed=None) -> System:
     """The System of the model file at ``path`` if its SHA-256 is ``sha256`` (`file_factory`)."""
-    import hashlib
-
-    p = Path(path)
-    try:
-        data = p.read_bytes()
-    except OSError as exc:
-        raise ModelError(f"cannot read the model file {path!r}: {exc.strerror} (on a remote "
-                         "cluster the file must be at this path on every worker).") from None
-    if hashlib.sha256(data).hexdigest() != sha256:
+    hint = " (on a remote cluster the file must be at this path on every worker)"
+    if file_sha256(path, "model file", hint) != sha256:
         raise ModelError(f"the model file {path!r} changed since the sweep was planned: "
                          "rerun the sweep (its points are keyed by the file's content).")
-    return read_system(p, speed)
+    return read_system(path, speed)
+
+
+__all__ = ["file_factory", "read_system", "system_file", "system_from_dict", "system_to_dict",
+           "write_system"]

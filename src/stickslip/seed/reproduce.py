@@ -6,9 +6,7 @@ data by `stickslip.seed.report` (a Jinja2 template, Markdown to HTML by Python-M
 
 from __future__ import annotations
 
-import json
 import math
-import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -16,9 +14,9 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ModelError, check_count, check_positive
+from ..errors import check_count, check_positive
 from ..excitation import Harmonic
-from ..io import atomic_write
+from ..io import output_dir, write_json, write_text
 from ..metrics import median_solve_time, stick_metrics, trajectory_error
 from ..model.presets import seed_2dof
 from ..plotting import save_png
@@ -99,12 +97,7 @@ def reproduce(
     timing_workers = check_count("timing_workers", timing_workers)
     min_time_s = check_positive("min_time_s", min_time_s, "the least timed solve per Fig. 8 "
                                 "point in s", allow_zero=True)
-    outdir = Path(out)
-    if outdir.exists() and not outdir.is_dir():
-        raise ModelError(f"`out` ({str(out)!r}) is a file: give a directory.")
-    outdir.mkdir(parents=True, exist_ok=True)
-    if not os.access(outdir, os.W_OK):
-        raise ModelError(f"`out` ({str(out)!r}) is not writable: choose another directory.")
+    outdir = output_dir(out)
     engine = Processes() if engine is None else engine
     files: dict[str, Path] = {}
     timings: dict[str, float] = {}
@@ -189,12 +182,10 @@ def reproduce(
     elapsed = time.perf_counter() - tic
     md, page = render_report(context, outdir, elapsed)
     for name, text in (("report.md", md), ("report.html", page)):
-        with atomic_write(outdir / name) as tmp:
-            Path(tmp).write_text(text, encoding="utf-8")
+        write_text(outdir / name, text)
         files[name] = outdir / name
     study["elapsed_s"] = elapsed
-    with atomic_write(outdir / "study.json") as tmp:
-        Path(tmp).write_text(json.dumps(jsonable(study), indent=2), encoding="utf-8")
+    write_json(outdir / "study.json", jsonable(study))
     files["study.json"] = outdir / "study.json"
     return Reproduction(out=outdir, files=files, comparison=cmp_, fig8=ds8,
                         elapsed_s=time.perf_counter() - tic, timings=timings)

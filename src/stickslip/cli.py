@@ -75,6 +75,12 @@ def _with(options):
     return decorate
 
 
+def _system_option(help: str):
+    """``--system FILE``: a TOML model file (`stickslip.model.files`)."""
+    return click.option("--system", "system_file", default=None, metavar="FILE",
+                        type=click.Path(dir_okay=False), help=help)
+
+
 _VEHICLE_OPTIONS = [
     click.option("--vehicle", default=None, type=click.Choice(list(VEHICLE_NAMES)),
                  help="A vehicle preset instead of the seed's 2-DOF model (its wheelsets see "
@@ -85,15 +91,14 @@ _VEHICLE_OPTIONS = [
     click.option("--param", "vparams", type=_Setting(), multiple=True,
                  help="A --vehicle preset parameter, NAME=VALUE (repeatable), e.g. "
                       "primary=friction or load=empty."),
-    click.option("--system", "system_file", default=None, metavar="FILE",
-                 type=click.Path(dir_okay=False),
-                 help="A TOML model file (System.to_file writes one) instead of the seed's "
-                      "model or a --vehicle."),
+    _system_option("A TOML model file (System.to_file writes one) instead of the seed's "
+                   "model or a --vehicle."),
 ]
 
 
-def _vehicle(vehicle, speed, vparams, system_file=None):
-    """The --vehicle preset's or the --system file's System (None: the seed's model)."""
+def _vehicle(vehicle, speed, vparams, system_file=None, track=False):
+    """The --vehicle preset's or the --system file's System (None: the seed's model).
+    ``track``: a --track file takes the speed too (then the seed's model may have one)."""
     if system_file is not None:
         if vehicle is not None or vparams:
             raise ModelError("`--system FILE` gives the whole model: drop --vehicle and "
@@ -102,9 +107,10 @@ def _vehicle(vehicle, speed, vparams, system_file=None):
 
         return System.from_file(system_file, speed)
     if vehicle is None:
-        if speed is not None or vparams:
-            raise ModelError("`--speed` and `--param` set a --vehicle preset: give --vehicle "
-                             f"({', '.join(VEHICLE_NAMES)}).")
+        if (speed is not None and not track) or vparams:
+            raise ModelError("`--speed` and `--param` set a --vehicle preset (`--speed` also a "
+                             "--system file with input_positions or a --track file): give "
+                             f"--vehicle ({', '.join(VEHICLE_NAMES)}).")
         return None
     return vehicle_system(vehicle, speed, dict(vparams))
 
@@ -201,26 +207,12 @@ def simulate(ctx, treatment, amplitude, omega, track_file, t_end, rtol, atol, et
                 ctx.get_parameter_source(flag) != click.core.ParameterSource.DEFAULT:
             raise ModelError(f"`{_flag(flag)}` is a parameter of --treatment {owner}; "
                              f"--treatment {treatment} does not use it.")
-    excitation, start = None, {}
     if track_file is None:
         excitation = Harmonic(amplitude, omega)
     else:
-        from .track import at_speed
-        from .track_files import read_track
-
-        tf = read_track(track_file)
-        speed = speed if speed is not None else tf.speed
-        if speed is None:
-            raise ModelError(f"the track file {track_file} gives no `speed`: give --speed "
-                             "(m/s).")
-        check_positive("--speed", speed, "the running speed in m/s")
-        excitation = at_speed(tf.profile, speed)
-    system = _vehicle(vehicle, speed if (vehicle or system_file) else None, vparams,
-                      system_file)
+        excitation, speed = _track_signal(track_file, speed)
+    system = _vehicle(vehicle, speed, vparams, system_file, track=track_file is not None)
     if system is None:
-        if speed is not None and track_file is None:
-            raise ModelError("`--speed` sets a --vehicle, a --system file with "
-                             "input_positions or a --track file's speed.")
         system = seed_2dof(m1=m1, m2=m2, k1=k1, k2=k2, fs_max1=fs_max1, fs_max2=fs_max2)
     else:
         seed_flags = [_flag(n) for n in ("m1", "m2", "k1", "k2", "fs_max1", "fs_max2")
@@ -229,11 +221,11 @@ def simulate(ctx, treatment, amplitude, omega, track_file, t_end, rtol, atol, et
             other = f"--system {system_file}" if system_file else f"--vehicle {vehicle}"
             raise ModelError(f"`{seed_flags[0]}` sets the seed's 2-DOF model, not {other}: "
                              "set the model's parameters there.")
-    if track_file is not None:
+    start = {}
+    if track_file is not None:  # from the static equilibrium on the track
         from .track import static_start
 
-        q0, v0 = static_start(system, excitation)
-        start = {"q0": q0, "v0": v0}
+        start = dict(zip(("q0", "v0"), static_start(system, excitation)))
     tr = make_treatment(treatment, {"C": C, "eta": eta, "dt_out": dt_out})
     try:
         res = run(system, excitation, tr, t_span=t_end, rtol=rtol, atol=atol,
@@ -253,6 +245,21 @@ def simulate(ctx, treatment, amplitude, omega, track_file, t_end, rtol, atol, et
     if failure is not None:
         click.echo(f"stickslip: error: {failure} (partial results written)", err=True)
         sys.exit(EXIT_SOLVER_FAILED)
+
+
+def _track_signal(track_file, speed):
+    """``(signal, speed)``: what the leading wheelset sees on the --track file at ``speed``
+    (m/s; default the file's)."""
+    from .errors import check_positive
+    from .track import at_speed
+    from .track_files import read_track
+
+    tf = read_track(track_file)
+    speed = speed if speed is not None else tf.speed
+    if speed is None:
+        raise ModelError(f"the track file {track_file} gives no `speed`: give --speed (m/s).")
+    check_positive("--speed", speed, "the running speed in m/s")
+    return at_speed(tf.profile, speed), speed
 
 
 class _FloatList(click.ParamType):
@@ -402,11 +409,9 @@ _ENGINE_OPTIONS = [
 @click.option("--preset-param", "vparams", type=_Setting(), multiple=True,
               help="A fixed --vehicle preset parameter, NAME=VALUE (repeatable), e.g. "
                    "damping=constant.")
-@click.option("--system", "system_file", default=None, metavar="FILE",
-              type=click.Path(dir_okay=False),
-              help="Sweep a TOML model file's structure (System.to_file writes one); a file "
-                   "with input_positions needs the speed, fixed (--speed) or swept "
-                   "(--param speed=...).")
+@_system_option("Sweep a TOML model file's structure (System.to_file writes one); a file "
+                "with input_positions needs the speed, fixed (--speed) or swept "
+                "(--param speed=...).")
 @click.option("--speed", type=float, default=None,
               help="Running speed in m/s of a --system file with input_positions.")
 @_with(_ENGINE_OPTIONS)
@@ -580,10 +585,8 @@ class _Speeds(click.ParamType):
 @cli.command()
 @click.option("--vehicle", default=None, type=click.Choice(list(VEHICLE_NAMES)),
               help="The vehicle preset (or --system).")
-@click.option("--system", "system_file", default=None, metavar="FILE",
-              type=click.Path(dir_okay=False),
-              help="A TOML model file instead of --vehicle: inputs placed in m "
-                   "(input_positions), a body named carbody.")
+@_system_option("A TOML model file instead of --vehicle: inputs placed in m "
+                "(input_positions), a body named carbody.")
 @click.option("--param", "vparams", type=_Setting(), multiple=True,
               help="A preset parameter, NAME=VALUE (repeatable), e.g. secondary=friction.")
 @click.option("--track", default="fra:4", show_default=True,

@@ -267,8 +267,7 @@ class Result:
         import xarray as xr
 
         sy = self.system
-        dof_units = ["rad" if "pitch angle" in d else "m" for d in sy.dof_descriptions]
-        per_dof = ", ".join(f"{n}: {u}" for n, u in zip(sy.dof_names, dof_units))
+        per_dof = ", ".join(f"{n}: {u}" for n, u in zip(sy.dof_names, sy.dof_units))
         units = {"q": per_dof, "v": per_dof.replace(": m", ": m/s").replace(": rad", ": rad/s"),
                  "a": per_dof.replace(": m", ": m/s^2").replace(": rad", ": rad/s^2")}
 
@@ -320,13 +319,15 @@ class Result:
                 ("cost", f"{st.wall_time_s * 1e3:.3g} ms compiled solve; {st.n_steps} steps, "
                          f"{st.nfev} RHS evaluations, {st.n_events} events")]
         if self.recorded:
+            from .metrics import max_abs
+
             sf = self.stick_fraction()
-            rows.append(("stuck", ", ".join(f"{n} {f:.1%}" for n, f in
+            y, f = max_abs(self)
+            rows.append(("stuck", ", ".join(f"{n} {s:.1%}" for n, s in
                                             zip(sy.friction_names, sf))))
-            rows.append(("max |q|", ", ".join(f"{n} {v:.4g}" for n, v in
-                                              zip(sy.dof_names, np.abs(self.q).max(axis=0)))))
-            rows.append(("max |Ff| (N)", ", ".join(
-                f"{n} {v:.4g}" for n, v in zip(sy.friction_names, np.abs(self.Ff).max(axis=0)))))
+            rows.append(("max |q|", ", ".join(f"{n} {v:.4g}" for n, v in zip(sy.dof_names, y))))
+            rows.append(("max |Ff| (N)", ", ".join(f"{n} {v:.4g}" for n, v in
+                                                   zip(sy.friction_names, f))))
             eb = self.energy_balance()
             rows.append(("energy balance", f"relative residual {eb['relative']:.1e}"))
         return html_table("stickslip Result", rows)

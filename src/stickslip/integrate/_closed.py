@@ -295,7 +295,7 @@ def enter(ci, t, y, slot, ne, nx, n2, Pi, Ex, Es, Dr, Ah, x, sv, ga, da, gtol, z
     event functions there: value, slope, zero tolerance and at-zero flag ``za`` (1: within
     rounding, 2: known to start at zero -- ``kz``, the relative velocity of an element that
     just broke away or reversed)."""
-    om = ci.om  # read once: each read of a tuple's array is an atomic incref/decref pair
+    om = ci.om  # read once (`advance`)
     nsw = 2 * om.size
     set_harmonics(om, t, sv)
     for i in range(n2):
@@ -414,9 +414,8 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
     hv, hd, hp, ul, rc, rs = w.hv, w.hd, w.hp, w.ul, w.rc, w.rs
     Ec, Bc, Yr, Ex, Es, Ea, Dr = cc.Ec, cc.Bc, cc.Yr, cc.Ex, cc.Es, cc.Ea, cc.Dr
     Ax, Aa, Br, Pi, M2h, M4h, Ah = cc.Ax, cc.Aa, cc.Br, cc.Pi, cc.M2h, cc.M4h, cc.Ah
-    # every array taken out of its tuple once: reading a tuple's array inside the loops costs
-    # an atomic reference-count increment and decrement each time (measured: more than half
-    # of a seed run went to them)
+    # the arrays read out of their tuples once, not inside the loops: each such read is an
+    # atomic reference-count increment and decrement
     l2of, spent, owner2, used2, J2, hc2 = cc.l2of, cc.spent, cc.owner2, cc.used2, cc.J2, cc.hc2
     rotc, rots, taylor_only, wmax, hcell = cc.rotc, cc.rots, cc.taylor_only, cc.wmax, cc.hcell
     bk, coef = ci.bk, ci.coef

@@ -199,7 +199,7 @@ def exact_works(em, ki, ci, ts, ys, modes, t_span, gl_x, gl_w):
 @njit(cache=True)
 def row_works(em, ki, ts, ys, modes):
     """Cumulative works (N, 3) in J by the trapezoid rule over the rows: for nonlinear slip
-    modes (Stribeck, viscous), which the exact integrals of `exact_works` cannot follow
+    modes (Stribeck, viscous, learned), which the exact integrals of `exact_works` cannot follow
     (second order in the output interval)."""
     n = em.n
     m = em.m

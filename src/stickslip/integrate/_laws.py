@@ -1,12 +1,22 @@
-"""A learned slip law's network in the compiled kernels (one column of the slip-law table
-``sl``, `stickslip.learned.LearnedLaw.table_column`): shared by the RK kernels (`_rk`) and the
-exact treatment's slip columns (`_modes.slip_columns`)."""
+"""The slip laws in the compiled kernels, from the slip-law table ``sl`` (one column per
+element, `System._slip_table`): Stribeck's drop and a learned law's network
+(`stickslip.learned.LearnedLaw.table_column`), shared by the RK kernels (`_rk._slip`) and the
+exact treatment's slip columns (`_modes.slip_excess`)."""
 
 from __future__ import annotations
 
 import math
 
 from numba import njit
+
+
+@njit(cache=True, inline="always")
+def stribeck_drop(sl, j, av, fs, fk):
+    """Element j's Stribeck excess over its Coulomb level at speed ``av`` (m/s):
+    ``(fs - fk) exp(-(av / vs)^delta)`` (0 for a Coulomb element, ``vs = 0``)."""
+    if sl[0, j] > 0.0:
+        return (fs - fk) * math.exp(-(av / sl[0, j]) ** sl[1, j])
+    return 0.0
 
 
 @njit(cache=True)

@@ -19,7 +19,6 @@ the full mode vector compared, least recently used slot evicted).
 
 from __future__ import annotations
 
-import math
 from collections import namedtuple
 
 import numpy as np
@@ -27,7 +26,7 @@ from numba import njit
 
 from ._box import box_solve
 from ._inputs import input_eval
-from ._laws import learned_magnitude, relative_displacement
+from ._laws import learned_magnitude, relative_displacement, stribeck_drop
 from ._linalg import solve_multi, weighted_pinv
 
 STICK = 0
@@ -125,10 +124,7 @@ def slip_excess(em, j, v, N, s, z):
     if sl[3, j] > 0.0:
         xr = relative_displacement(em.Gz, j, em.n, em.r, z) if sl[7, j] > 0.0 else 0.0
         return (min(learned_magnitude(sl, j, av, s, xr), fs) - fk) * max(N, 0.0)
-    e = sl[2, j] * av
-    if sl[0, j] > 0.0:
-        e += (fs - fk) * math.exp(-(av / sl[0, j]) ** sl[1, j]) * max(N, 0.0)
-    return e
+    return sl[2, j] * av + stribeck_drop(sl, j, av, fs, fk) * max(N, 0.0)
 
 
 @njit(cache=True)
@@ -137,9 +133,8 @@ def slip_columns(em, z, mode):
     slip-force excess over its Coulomb level, `slip_excess`, into its column of z (``Lk``
     adds it to the kinetic force, so a slipping element's force is ``s_j (mu_k N_j + E_j)``;
     a Stribeck element's is ``mu_s N_j`` at rest). The direction s_j is the mode's for a
-    slipping element (at rest when it breaks away), else its velocity's sign."""
-    if em.vd == 0:
-        return
+    slipping element (at rest when it breaks away), else its velocity's sign. Called only with
+    ``em.vd``."""
     m = em.m
     nz = z.size
     e0 = nz - 1 - m
@@ -161,14 +156,12 @@ def _velocity_normal(em, j, z, e0):
 
 @njit(cache=True)
 def kinetic_force(em, j, z, s):
-    """Element j's slip-force magnitude at z when it slips in direction s (the ``Lk`` row; with
-    nonlinear slip laws its E column taken for that direction: a learned law's may differ)."""
-    f = rowdot(em.Lk, j, z)
-    if em.vd != 0:
-        e0 = z.size - 1 - em.m
-        v, N = _velocity_normal(em, j, z, e0)
-        f += slip_excess(em, j, v, N, s, z) - z[e0 + j]
-    return max(f, 0.0)
+    """With nonlinear slip laws (``em.vd``): element j's slip-force magnitude at z when it slips
+    in direction s -- the ``Lk`` row with its E column taken for that direction (a learned
+    law's may differ between directions)."""
+    e0 = z.size - 1 - em.m
+    v, N = _velocity_normal(em, j, z, e0)
+    return max(rowdot(em.Lk, j, z) + (slip_excess(em, j, v, N, s, z) - z[e0 + j]), 0.0)
 
 
 @njit(cache=True, inline="always")
@@ -383,8 +376,6 @@ def select_modes(z, mode_old, fired, em, mode_new, fb, ib, Gw, Fw, aw):
     Writes ``mode_new``; returns the number of box solves, or -1 if one failed.
     """
     m = em.m
-    # the model's rows out of their tuple once: each read of a tuple's array costs an atomic
-    # reference-count increment and decrement (`_closed.advance`)
     Gz, Nz, load, C0, G, Ls, Lk = em.Gz, em.Nz, em.load, em.C0, em.G, em.Ls, em.Lk
     vd = em.vd
     for j in range(m):

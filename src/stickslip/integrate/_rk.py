@@ -28,7 +28,7 @@ from numba import njit
 from ..codes import MAX_STEPS, STEP_TOO_SMALL, SUCCESS
 from ._box import box_solve
 from ._inputs import input_eval
-from ._laws import learned_magnitude, relative_displacement
+from ._laws import learned_magnitude, relative_displacement, stribeck_drop
 from .contracts import RKRun, Rows
 
 REGULARIZED = 0  # compile-time treatment codes of the RK specializations below
@@ -78,9 +78,7 @@ def _slip(fk, fs, sl, j, v, L, n, r, z):
         s = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
         xr = relative_displacement(L, n + j, n, r, z) if sl[7, j] > 0.0 else 0.0
         return s * learned_magnitude(sl, j, abs(v), s, xr)
-    mag = fk[j]
-    if sl[0, j] > 0.0:
-        mag += (fs[j] - fk[j]) * math.exp(-(abs(v) / sl[0, j]) ** sl[1, j])
+    mag = fk[j] + stribeck_drop(sl, j, abs(v), fs[j], fk[j])
     return mag if v > 0.0 else -mag
 
 

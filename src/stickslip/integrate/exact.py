@@ -45,10 +45,11 @@ def solve(system, excitation, treatment, s) -> RunOutput:
     (with ``record=False`` only the first and last rows); ``h`` is NaN throughout (the rows
     are not steps), ``is_event`` marks event rows.
     """
-    nonlinear = _velocity_dependent(system)
+    nonlinear = system.nonlinear_slip.any()
     if nonlinear and treatment.propagation == "expm":
+        name = system.friction_names[int(np.argmax(system.nonlinear_slip))]
         raise ModelError(
-            f"friction element {nonlinear[0]!r} has a Stribeck, viscous or learned slip law: "
+            f"friction element {name!r} has a Stribeck, viscous or learned slip law: "
             "its slip modes are nonlinear, without a closed form; use Exact() or "
             "Exact(propagation='numerical').")
     # a nonlinear slip mode is propagated numerically (DOP853, root finding on its dense
@@ -127,7 +128,7 @@ def exact_model(system) -> ExactModel:
     n, m, r, p, md = km.n, km.m, km.r, km.p, km.md
     # a Stribeck or viscous slip law: z gains one column per element, E_j, its slip force's
     # excess over the Coulomb level (`_modes.slip_columns`), before the constant
-    vd = int(bool(_velocity_dependent(system)))
+    vd = int(system.nonlinear_slip.any())
     base_z = 2 * n + 3 * r
     nz = base_z + (m if vd else 0) + 1
     L = np.zeros((km.L.shape[0], nz))
@@ -152,14 +153,6 @@ def exact_model(system) -> ExactModel:
         Vf=rows(n + 2 * m, n + 3 * m), Tf=rows(base, base + p), Tv=rows(base + p, base + 2 * p),
         Dv=rows(base + 2 * p, base + 2 * p + md), cd=c(km.cd), Wm=c(km.Wm), G=c(km.G),
         wgt=c(wgt), sl=c(sl), vd=vd, n=n, m=m, r=r, nz=nz)
-
-
-def _velocity_dependent(system) -> list[str]:
-    """The friction elements whose slip force depends on their velocity (Stribeck, viscous,
-    learned)."""
-    return [nm for nm, vs, vi, ln in zip(system.friction_names, system.v_stribeck,
-                                         system.friction_viscous, system.learned)
-            if vs > 0 or vi > 0 or ln]
 
 
 def closed_input(ki, r) -> ClosedInput:

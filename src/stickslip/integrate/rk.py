@@ -76,7 +76,7 @@ def _internal_state(system, treatment, s):
     if system.learned.any():
         raise ModelError(f"{type(treatment).__name__} uses the elements' Stribeck curves; "
                          f"{system.friction_names[int(np.argmax(system.learned))]!r} has a "
-                         "learned slip law: use Karnopp or Regularized for it.")
+                         "learned slip law: use Exact, Karnopp or Regularized for it.")
     if system.loaded.any():
         raise ModelError(f"{type(treatment).__name__} needs constant friction limits; "
                          f"{system.friction_names[int(np.argmax(system.loaded))]!r} is "
@@ -93,8 +93,7 @@ def solve(system, excitation, treatment, s) -> RunOutput:
     settings)."""
     try:
         general = not isinstance(treatment, DYNAMIC) and (
-            system.loaded.any() or (system.v_stribeck > 0).any()
-            or (system.friction_viscous > 0).any() or system.learned.any())
+            system.loaded.any() or system.nonlinear_slip.any())
         solver, evaluate, works = (_KERNELS_LOADED if general else _KERNELS)[type(treatment)]
     except KeyError:
         raise TypeError(f"no Runge-Kutta kernel for {type(treatment).__name__}") from None

@@ -48,8 +48,9 @@ class System:
     Attributes
     ----------
     dof_names, velocity_names, input_names : tuple of str
-    dof_descriptions : tuple of str
-        What each DOF is (``"bogie vertical displacement (m)"``).
+    dof_descriptions, dof_units : tuple of str
+        What each DOF is (``"bogie vertical displacement (m)"``) and its unit (m, or rad for a
+        pitch angle).
     element_descriptions : mapping of element name to str
         What each element joins (``"FrictionElement between bogie and track"``).
     friction_names, spring_names, damper_names : tuple of str
@@ -85,6 +86,7 @@ class System:
     velocity_names: tuple[str, ...] = field(init=False, repr=False)
     input_names: tuple[str, ...] = field(init=False, repr=False)
     dof_descriptions: tuple[str, ...] = field(init=False, repr=False)
+    dof_units: tuple[str, ...] = field(init=False, repr=False)
     element_descriptions: Any = field(init=False, repr=False)
     M: np.ndarray = field(init=False, repr=False)
     Minv: np.ndarray = field(init=False, repr=False)
@@ -137,11 +139,12 @@ class System:
 
         # DOFs: each body's vertical displacement, then its pitch angle if it has pitch inertia.
         index: dict[str, tuple[int, int | None]] = {}
-        dof, vel, mass, ddesc = [], [], [], []
+        dof, vel, mass, ddesc, units = [], [], [], [], []
         for i, b in enumerate(bodies):
             iy = len(dof)
             dof.append(b.coordinate or f"y{i + 1}")
             ddesc.append(f"{b.name} vertical displacement (m)")
+            units.append("m")
             vel.append("v" + dof[-1][1:] if dof[-1].startswith("y") else f"{dof[-1]}dot")
             mass.append(b.mass)
             ip = None
@@ -149,6 +152,7 @@ class System:
                 ip = len(dof)
                 dof.append(f"theta{i + 1}")
                 ddesc.append(f"{b.name} pitch angle (rad)")
+                units.append("rad")
                 vel.append(f"omega{i + 1}")
                 mass.append(b.pitch_inertia)
             index[b.name] = (iy, ip)
@@ -228,6 +232,7 @@ class System:
 
         set_("dof_names", tuple(dof))
         set_("dof_descriptions", tuple(ddesc))
+        set_("dof_units", tuple(units))
 
         def where(pt) -> str:
             if isinstance(pt, TrackPoint):
@@ -293,6 +298,12 @@ class System:
     @property
     def n_inputs(self) -> int:
         return len(self.input_delays)
+
+    @property
+    def nonlinear_slip(self) -> np.ndarray:
+        """Whether each friction element's slip force is other than Coulomb's constant one:
+        a Stribeck, viscous or learned slip law (bool, m)."""
+        return (self.v_stribeck > 0) | (self.friction_viscous > 0) | self.learned
 
     @property
     def n_friction(self) -> int:
@@ -386,7 +397,7 @@ class System:
         for j, e in enumerate(fr_el):
             if e.slip_law is not None:
                 tab[:, j] = e.slip_law.table_column(rows)
-            tab[0, j], tab[1, j], tab[2, j] = e.v_stribeck or 0.0, e.delta, e.viscous
+        tab[:3] = self.v_stribeck, self.stribeck_delta, self.friction_viscous
         return tab
 
     def _build_kernel_model(self):

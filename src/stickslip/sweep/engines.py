@@ -236,9 +236,11 @@ def _execute_dask(engine: Dask, factories, batches) -> Iterator[list]:
                              pure=False)
         with _signals_deferred() as received:
             ac = as_completed(futures)
-            while not ac.is_empty():
-                if received:
-                    received.pop()()  # the signal's usual effect, here, between results
+            while True:
+                if received:  # the signal's usual effect, here, between results (also after
+                    received.pop()()  # the last: it is not lost with its handler)
+                if ac.is_empty():
+                    break
                 batch = ac.next_batch(block=False)
                 if not batch:
                     time.sleep(0.02)
@@ -246,8 +248,6 @@ def _execute_dask(engine: Dask, factories, batches) -> Iterator[list]:
                 for fut in batch:
                     yield fut.result()
                     fut.release()
-            if received:  # a signal during the last results is not lost with its handler
-                received.pop()()
     finally:
         if own:
             client.close()
@@ -289,6 +289,3 @@ def _signals_deferred():
     finally:
         for sig, h in previous.items():
             signal.signal(sig, h)
-
-
-

@@ -107,27 +107,27 @@ def fill_z(t, y, n2, ki, z, em, mode):
 
 
 @njit(cache=True)
-def slip_excess(em, j, v, N, s, z):
+def slip_excess(sl, j, v, N, s, xr):
     """Element j's slip-force excess over its Coulomb level ``mu_k N`` at relative velocity v
     and normal force N (1 for a constant element), slipping in direction s (+-1): Stribeck's
     ``(mu_s - mu_k) exp(-|v / vs|^delta) N + viscous |v|``, or a learned law's magnitude (which
     may differ between directions), capped at the static limit ``mu_s``, less ``mu_k``, times
     N. The cap: a slip force above the breakaway force would push an element that just broke
     away at its limit straight back (no mode is consistent there); a law fitted to noisy loops
-    may exceed the limit by its noise as v -> 0. ``em.sl``: the kernels' slip-law table
-    (`System._slip_table`) with rows mu_s and mu_k (N for a constant element) below."""
-    sl = em.sl
+    may exceed the limit by its noise as v -> 0. ``xr``: the relative displacement, for a
+    learned law that reads it (`_slip_xr`). ``sl``: the kernels' slip-law table
+    (`System._slip_table`, ``em.sl``) with rows mu_s and mu_k (N for a constant element)
+    below."""
     nr = sl.shape[0]
     fs = sl[nr - 2, j]
     fk = sl[nr - 1, j]
     av = abs(v)
     if sl[3, j] > 0.0:
-        xr = relative_displacement(em.Gz, j, em.n, em.r, z) if sl[7, j] > 0.0 else 0.0
         return (min(learned_magnitude(sl, j, av, s, xr), fs) - fk) * max(N, 0.0)
     return sl[2, j] * av + stribeck_drop(sl, j, av, fs, fk) * max(N, 0.0)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def slip_columns(em, z, mode):
     """With nonlinear slip laws (Stribeck, viscous, learned: ``em.vd``): each element's
     slip-force excess over its Coulomb level, `slip_excess`, into its column of z (``Lk``
@@ -138,20 +138,29 @@ def slip_columns(em, z, mode):
     m = em.m
     nz = z.size
     e0 = nz - 1 - m
+    Gz, Nz, sl, n, r = em.Gz, em.Nz, em.sl, em.n, em.r  # read once (`_closed.advance`)
     for j in range(m):
-        v, N = _velocity_normal(em, j, z, e0)
+        v, N = _velocity_normal(Gz, Nz, j, z, e0)
         s = mode[j] if (mode[j] == 1 or mode[j] == -1) else (1.0 if v >= 0.0 else -1.0)
-        z[e0 + j] = slip_excess(em, j, v, N, s, z)
+        z[e0 + j] = slip_excess(sl, j, v, N, s, _slip_xr(sl, Gz, n, r, j, z))
 
 
 @njit(cache=True, inline="always")
-def _velocity_normal(em, j, z, e0):
+def _velocity_normal(Gz, Nz, j, z, e0):
     v = 0.0
-    N = em.Nz[j, z.size - 1]
+    N = Nz[j, z.size - 1]
     for k in range(e0):
-        v += em.Gz[j, k] * z[k]
-        N += em.Nz[j, k] * z[k]
+        v += Gz[j, k] * z[k]
+        N += Nz[j, k] * z[k]
     return v, N
+
+
+@njit(cache=True, inline="always")
+def _slip_xr(sl, Gz, n, r, j, z):
+    """Element j's relative displacement if its learned law reads it, else 0."""
+    if sl[7, j] > 0.0:
+        return relative_displacement(Gz, j, n, r, z)
+    return 0.0
 
 
 @njit(cache=True)
@@ -160,8 +169,10 @@ def kinetic_force(em, j, z, s):
     in direction s -- the ``Lk`` row with its E column taken for that direction (a learned
     law's may differ between directions)."""
     e0 = z.size - 1 - em.m
-    v, N = _velocity_normal(em, j, z, e0)
-    return max(rowdot(em.Lk, j, z) + (slip_excess(em, j, v, N, s, z) - z[e0 + j]), 0.0)
+    Gz, sl = em.Gz, em.sl
+    v, N = _velocity_normal(Gz, em.Nz, j, z, e0)
+    xr = _slip_xr(sl, Gz, em.n, em.r, j, z)
+    return max(rowdot(em.Lk, j, z) + (slip_excess(sl, j, v, N, s, xr) - z[e0 + j]), 0.0)
 
 
 @njit(cache=True, inline="always")

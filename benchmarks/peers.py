@@ -66,9 +66,16 @@ def _box2(c1, c2):
 
 
 def karnopp_rhs(A: float, w: float, eta: float = 1e-6):
-    """``f(t, y)`` for the Karnopp switch model with the consistent stick forces."""
+    """``f(t, y)`` for the Karnopp switch model with the consistent stick forces (zero relative
+    acceleration; in the band's outer half ``-rate (|g| - eta/2) sign(g)``, rate half the
+    highest friction-free natural frequency or the track's: docs/treatments.md)."""
     sin, cos = math.sin, math.cos
     Aw, Aw2 = A * w, A * w * w
+    # friction-free natural frequencies: w^2 = eigenvalues of M^-1 K (2 x 2, closed form)
+    a, d, b = (K1 + K2) / M1, K2 / M2, K2 / M1
+    tr, det = a + d, a * d - b * K2 / M2
+    rate = 0.5 * max(math.sqrt(0.5 * tr + math.sqrt(0.25 * tr * tr - det)), w)
+    half = 0.5 * eta
 
     def f(t, y):
         y1, y2, v1, v2 = y
@@ -83,8 +90,13 @@ def karnopp_rhs(A: float, w: float, eta: float = 1e-6):
         f2 = FS2 if g2 > 0.0 else -FS2
         if st1 or st2:
             a1 = (-fel1 + fel2) / M1  # friction-free accelerations
-            c1 = a1 + Aw2 * s  # friction-free relative accelerations (x'' = -A w^2 sin)
+            # friction-free relative accelerations (x'' = -A w^2 sin), less the target
+            c1 = a1 + Aw2 * s
             c2 = -fel2 / M2 - a1
+            if abs(g1) > half:
+                c1 += rate * (g1 - half if g1 > 0.0 else g1 + half)
+            if abs(g2) > half:
+                c2 += rate * (g2 - half if g2 > 0.0 else g2 + half)
             if st1 and st2:
                 f1, f2 = _box2(c1, c2)
             elif st1:

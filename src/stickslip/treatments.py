@@ -101,6 +101,16 @@ class Regularized:
 class Karnopp:
     """The seed's switch model with a stick band ``|vrel| < eta`` (m/s).
 
+    Outside the band an element slips with its kinetic force. Inside it the stick forces solve
+    the box problem, bounded by the static limits, for zero relative acceleration (the seed's
+    rule) in the inner half ``|vrel| <= eta / 2``; in the outer half for the relative
+    acceleration ``-rate (|vrel| - eta / 2) sign(vrel)``, which draws a velocity that entered at
+    the band's edge back to the inner half (``rate``: half the structure's fastest rate, its
+    highest natural frequency or input harmonic in rad/s; ``rk.KARNOPP_RELAX``). Held at the
+    edge, as the seed's rule holds it, the rounding of every step crosses the discontinuity
+    there: 10^7 steps for 0.7 s of a one-mass case were measured. Both converge to Exact in
+    proportion to ``eta``.
+
     Parameters
     ----------
     eta : float

@@ -258,9 +258,17 @@ def test_with_dampers_energy_and_numerical_agreement():
 # the other treatments converge to Exact
 # ------------------------------------------------------------------------------------------
 def _max_err(res, exact):
-    g = grid_rows(exact)
-    return max(np.abs(np.interp(exact.t[g], res.t, res.q[:, i]) - exact.q[g, i]).max()
-               for i in range(exact.q.shape[1]))
+    """Largest |q - q_exact| at the run's own times, Exact there by cubic Hermite
+    interpolation of its 1 ms rows (an event is a row pair: no interval straddles one; the
+    interpolation error, ~h^4 w^4 A / 384, is ~1e-10 m -- linear interpolation of the run's
+    steps instead would floor the errors at ~1e-6 m)."""
+    t, q, v = exact.t, exact.q, exact.v
+    i = np.clip(np.searchsorted(t, res.t, side="right") - 1, 0, t.size - 2)
+    h = (t[i + 1] - t[i])[:, None]
+    s = ((res.t - t[i]) / h[:, 0])[:, None]
+    qe = ((2 * s**3 - 3 * s**2 + 1) * q[i] + (s**3 - 2 * s**2 + s) * h * v[i]
+          + (-2 * s**3 + 3 * s**2) * q[i + 1] + (s**3 - s**2) * h * v[i + 1])
+    return float(np.abs(res.q - qe).max())
 
 
 def test_karnopp_converges_to_exact_proportionally_to_eta(seed_exact):
@@ -268,8 +276,32 @@ def test_karnopp_converges_to_exact_proportionally_to_eta(seed_exact):
                               integrator="rk45", rtol=1e-10, atol=1e-12), seed_exact)
             for eta in (1e-4, 1e-5, 1e-6)]
     r1, r2 = errs[0] / errs[1], errs[1] / errs[2]
-    assert 3.0 < r1 < 30.0 and 3.0 < r2 < 30.0, errs  # roughly 10x per decade of eta
-    assert errs[2] < 5e-6
+    assert 7.0 < r1 < 14.0 and 7.0 < r2 < 14.0, errs  # 10x per decade of eta
+    assert errs[2] < 1e-6  # (6.8e-7 measured; 1.2e-6 with the seed's rule alone)
+
+
+def test_karnopp_velocity_leaves_the_band_edge():
+    """A relative velocity that enters the band is drawn to its inner half, instead of staying
+    at the band's edge where rounding crosses the discontinuity every step (found by
+    `benchmarks/fuzz.py`: 10^7 steps for 0.7 s of this one-mass case at eta = 1e-4)."""
+    import sys
+
+    sys.path.insert(0, str(__import__("pathlib").Path(__file__).resolve().parents[1]))
+    from property_checks import structure, track
+
+    sy = structure(6010909, 1, 1, False, True, 1.0, True)
+    exc, _ = track(6010909, "harmonic")
+    ex = simulate(sy, exc, Exact(), t_span=1.0)
+    assert [e[2] for e in ex.events] == ["stick"]  # slips from rest, sticks for good
+    t_stick = ex.events[0][0]
+    for eta in (1e-4, 1e-6):
+        r = simulate(sy, exc, Karnopp(eta), t_span=1.0, rtol=1e-10, atol=1e-12,
+                     max_steps=200_000)
+        assert r.stats.n_steps < 30_000, r.stats.n_steps  # (12 345 and 12 391 measured)
+        # off the edge: drawn to the inner half at the rate (16 /s here)
+        late = r.t > t_stick + 0.5
+        assert np.abs(r.vrel[late, 0]).max() < 0.51 * eta
+        assert _max_err(r, ex) < eta  # (0.53 eta measured: proportional to it)
 
 
 def test_regularized_converges_to_exact(seed_exact):

@@ -4,7 +4,7 @@ Eq. (8)-(10) differ: tests/seed/test_equations.py)."""
 
 import numpy as np
 import pytest
-from reference.scipy_rk import karnopp_forces
+from reference.scipy_rk import karnopp_forces, relax_rate
 from scipy.optimize import lsq_linear
 
 from stickslip import Harmonic, Karnopp, Regularized, simulate
@@ -32,7 +32,8 @@ def test_force_limits(karnopp_run, seed):
 
 def test_newton_inside_band(karnopp_run, seed):
     """Recorded accelerations = M^-1 (forces); inside the band, unsaturated stick forces give
-    zero relative acceleration."""
+    zero relative acceleration in its inner half and ``-rate (|vrel| - eta/2) sign(vrel)`` in
+    its outer half (rate: half the highest natural frequency, computed in the reference)."""
     res = karnopp_run
     # Newton, written out by hand for the seed model from the recorded states and forces
     x = res.excitation.displacement(res.t)
@@ -44,8 +45,13 @@ def test_newton_inside_band(karnopp_run, seed):
     gdot, _ = _rel_acc(res)
     stuck = res.mode == 0
     unsat = np.abs(res.Ff) < seed.fs_max * (1 - 1e-9)
-    assert (stuck & unsat).sum() > 1000
-    assert np.max(np.abs(gdot[stuck & unsat])) < 1e-9 * np.max(np.abs(gdot))
+    inner = np.abs(res.vrel) <= 0.5e-6
+    assert (stuck & unsat & inner).sum() > 1000
+    assert np.max(np.abs(gdot[stuck & unsat & inner])) < 1e-9 * np.max(np.abs(gdot))
+    outer = stuck & unsat & ~inner
+    target = -relax_rate(5.0) * np.sign(res.vrel) * (np.abs(res.vrel) - 0.5e-6)
+    assert outer.sum() > 10
+    assert np.max(np.abs(gdot - target)[outer]) < 1e-9 * np.max(np.abs(gdot))
     assert np.all(np.abs(res.vrel[stuck]) < 1e-6)
 
 

@@ -56,13 +56,16 @@ def test_tanh_stribeck_against_scipy():
 
 def test_karnopp_stribeck_against_scipy():
     eta = 1e-4
+    rate = 0.5 * max(math.sqrt(K / M), 12.0)  # half the natural frequency or the track's
 
     def f(t, y):
         u, du = _track(t)
         v = y[1] - du
-        if abs(v) < eta:  # stuck: the force that keeps v' = 0, within the static limit
+        if abs(v) < eta:  # stuck: the force that keeps v' = 0, within the static limit --
+            # in the band's outer half v' = -rate (|v| - eta/2) sign(v) (docs/treatments.md)
             ddu = -0.12 * 12.0 * math.sin(12.0 * t)
-            F = min(max(-K * (y[0] - u) - M * ddu, -FS), FS)
+            target = -rate * math.copysign(max(abs(v) - 0.5 * eta, 0.0), v)
+            F = min(max(-K * (y[0] - u) - M * (ddu + target), -FS), FS)
         else:
             F = float(_slip(v))
         return [y[1], (-K * (y[0] - u) - F) / M]

@@ -6,8 +6,10 @@ ode23): numpy scalar arithmetic, Newton's laws written out by hand for the bogie
 time it as the peer.
 
 Karnopp's stick forces are the consistent ones: for the stuck set S, the forces that make the
-stuck stages' relative accelerations zero, each saturated at FsMax, found by enumerating the
-3^|S| assignments (free / +FsMax / -FsMax) of the two-element box problem.
+stuck stages' relative accelerations zero -- in the band's outer half ``-rate (|g| - eta/2)
+sign(g)``, ``rate`` half the friction-free structure's highest natural frequency or the
+track's (docs/treatments.md) -- each saturated at FsMax, found by enumerating the 3^|S| assignments (free / +FsMax / -FsMax) of
+the two-element box problem.
 """
 
 from __future__ import annotations
@@ -43,6 +45,14 @@ def make_tanh_rhs(A, omega, C=9000.0, p=SEED):
     return f
 
 
+def relax_rate(omega, p=SEED):
+    """Half the highest of the friction-free natural frequencies (eigenvalues of M^-1 K,
+    rad/s) and the track's frequency."""
+    K = np.array([[p["k1"] + p["k2"], -p["k2"]], [-p["k2"], p["k2"]]])
+    w2 = np.linalg.eigvals(np.diag([1.0 / p["m1"], 1.0 / p["m2"]]) @ K).real
+    return 0.5 * max(float(np.sqrt(w2.max())), omega)
+
+
 def karnopp_forces(t, y, A, omega, eta, p=SEED):
     """Friction forces ``(F1, F2)`` of the Karnopp switch model at state y."""
     x = A * np.sin(omega * t)
@@ -60,11 +70,13 @@ def karnopp_forces(t, y, A, omega, eta, p=SEED):
         a1, a2 = _accel(y1, y2, F[0], F[1], x, p)
         return np.array([a1 - xdd, a2 - a1])
 
-    # relative accelerations are affine in F: gdot = c - Gm F
+    # relative accelerations are affine in F: gdot = c - Gm F; a stuck one's target is 0, or
+    # -rate (|g| - eta/2) sign(g) in the band's outer half (it enters c: c - target - Gm F = 0)
     c = rel_acc(np.zeros(2))
     Gm = np.column_stack([c - rel_acc(np.eye(2)[j]) for j in range(2)])
     S = np.flatnonzero(stuck)
-    cS = c - Gm[:, ~stuck] @ F[~stuck]
+    outer = np.sign(g) * np.maximum(np.abs(g) - 0.5 * eta, 0.0)
+    cS = c + relax_rate(omega, p) * outer - Gm[:, ~stuck] @ F[~stuck]
     for choice in itertools.product((0, 1, -1), repeat=S.size):
         Fs = np.array([lim[j] * ch for j, ch in zip(S, choice)], dtype=float)
         free = [k for k, ch in enumerate(choice) if ch == 0]

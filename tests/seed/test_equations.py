@@ -17,8 +17,9 @@ def test_printed_equations_violate_newton(karnopp_run, seed):
     """Seed Eq. (9): secondary stuck, primary slipping. The printed stick force assumes the
     carbody moves with the track; the consistent one moves bogie and carbody together."""
     res = karnopp_run
+    # (the band's inner half: the stick force there makes the relative acceleration zero)
     sel = np.flatnonzero((res.mode[:, 0] != 0) & (res.mode[:, 1] == 0)
-                         & (np.abs(res.Ff[:, 1]) < 4900.0))
+                         & (np.abs(res.Ff[:, 1]) < 4900.0) & (np.abs(res.vrel[:, 1]) <= 0.5e-6))
     assert sel.size > 20
     bad = 0
     for k in sel:

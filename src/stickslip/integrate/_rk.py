@@ -169,6 +169,13 @@ def rhs(t, y, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, sl, eom, eOm, eknots, ecoef
                 c = _row(L, n + m + j, z)  # relative acceleration without friction
                 for i in range(m):
                     c -= G[j, i] * F[i]  # ... minus that of the slip forces (F = 0 on S)
+                # in the outer half of the band the stick force draws the relative velocity
+                # back to the inner half at the rate tpar[1] (`rk.KARNOPP_RELAX`): a velocity
+                # held at the band's edge, where it entered, crosses it by rounding every step
+                g = rv[n + j]
+                x_ = abs(g) - 0.5 * eta
+                if x_ > 0.0:
+                    c += tpar[1] * (x_ if g > 0.0 else -x_)
                 fb[0, a_] = c
                 fb[1, a_] = fs[j] * _normal(Nr, n0, j, z) if loaded and ld[j] != 0 else fs[j]
             box_solve(G, ns, fb, ib, Gw)

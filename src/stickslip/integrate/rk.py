@@ -43,6 +43,14 @@ _KERNELS_LOADED = {
 
 #: a step turns the fastest input harmonic by at most this angle (rad)
 INPUT_TURN = 0.5
+#: Karnopp: in the outer half of the band the stick force draws the relative velocity back to
+#: the inner half at this fraction of the structure's fastest rate (the highest natural
+#: frequency or input harmonic, rad/s): target relative acceleration
+#: ``-rate (|vrel| - eta/2) sign(vrel)`` there, 0 inside (the seed's rule). With the seed's rule
+#: everywhere a velocity that enters the band stays where it entered, at the band's edge, and
+#: the rounding of every step crosses the discontinuity there: a one-mass case took 10^7 steps
+#: for 0.7 s at rtol 1e-10 (`benchmarks/fuzz.py`, a draw of 1900-1999)
+KARNOPP_RELAX = 0.5
 
 
 def input_step_bound(ki) -> float:
@@ -102,6 +110,9 @@ def solve(system, excitation, treatment, s) -> RunOutput:
     y0, atol = _internal_state(system, treatment, s)
     exc = kernel_input(excitation, system.input_delays)
     tpar = _parameters(treatment)
+    if isinstance(treatment, Karnopp):
+        w, _ = input_scales(exc)
+        tpar[1] = KARNOPP_RELAX * max(system.omega_max, w, 1.0 / (s.t1 - s.t0))
     A, B, C, E = (np.array(x) for x in (tab.a, tab.b, tab.c, tab.e))
     # one compiled signature for every structure: sizes are run-time values (a kernel
     # specialized per shape ran 11 % faster on the seed's tanh case but compiled for 15-30 s

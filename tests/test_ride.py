@@ -128,3 +128,67 @@ def test_ride_command_bad_input(tmp_path, capsys):
             main(["ride", "--vehicle", "y25", "--out", str(tmp_path / "r")] + argv)
         err = capsys.readouterr().err
         assert e.value.code == 2 and match in err and len(err.strip().splitlines()) == 1
+
+
+RIDE_KW = dict(params={"primary": "friction", "secondary": "friction"}, track="fra:5",
+               distance=100.0, progress=False)
+
+
+def test_ride_resumes_from_its_journal_and_runs_on_dask(tmp_path):
+    """Every finished run is journaled: a stopped study recomputes only what it lost, a
+    changed case nothing of the old one; a Dask cluster gives the same numbers."""
+    from stickslip.ride_study import ride
+    from stickslip.sweep import Dask, Processes
+
+    out = tmp_path / "r"
+    a = ride("manchester", speeds=(15.0, 30.0), engine=Processes(1), out=out, **RIDE_KW)
+    assert (a.attrs["n_computed"], a.attrs["n_reused"]) == (2, 0)
+    journal = out / "ride.journal.jsonl"
+    lines = journal.read_text().splitlines()
+    assert len(lines) == 3  # the header and one line per run
+    journal.write_text("\n".join(lines[:2]) + "\n")  # a study stopped after its first run
+    b = ride("manchester", speeds=(15.0, 30.0), engine=Processes(1), out=out, **RIDE_KW)
+    assert (b.attrs["n_computed"], b.attrs["n_reused"]) == (1, 1)
+    for v in ("wb_rms", "sperling", "stick_fraction", "dissipated", "n_events"):
+        np.testing.assert_array_equal(a[v].values, b[v].values, err_msg=v)
+    c = ride("manchester", speeds=(15.0,), engine=Processes(1), out=out,
+             **{**RIDE_KW, "distance": 120.0})
+    assert c.attrs["n_reused"] == 0  # another distance: another case
+    d = ride("manchester", speeds=(15.0, 30.0), engine=Dask(n_workers=1), **RIDE_KW)
+    assert d.attrs["engine"].startswith("Dask")
+    np.testing.assert_array_equal(a.wb_rms.values, d.wb_rms.values)
+    np.testing.assert_array_equal(a.stick_fraction.values, d.stick_fraction.values)
+
+
+def test_sigterm_stops_a_ride_cleanly_and_it_resumes(tmp_path):
+    import re
+    import signal
+    import subprocess
+    import sys
+
+    from waiting import wait_for
+
+    out = tmp_path / "r"
+    journal = out / "ride.journal.jsonl"
+    argv = [sys.executable, "-m", "stickslip", "ride", "--vehicle", "manchester", "--param",
+            "primary=friction", "--param", "secondary=friction", "--track", "fra:5",
+            "--speeds", "10:30:6", "--distance", "150", "--workers", "2", "--quiet",
+            "--out", str(out)]
+    p = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        assert wait_for(lambda: journal.exists() and journal.read_text().count("\n") >= 2)
+        p.send_signal(signal.SIGTERM)
+        _, err = p.communicate(timeout=60)
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+    assert p.returncode == 143, err
+    assert "terminated" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+    assert not (out / "ride.nc").exists()
+    n = journal.read_text().count("\n") - 1
+    assert 1 <= n < 6
+    done = subprocess.run(argv, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert int(re.search(r"(\d+) from the journal", done.stdout).group(1)) == n
+    assert journal.read_text().count("\n") - 1 == 6  # each run once

@@ -606,14 +606,16 @@ class _Speeds(click.ParamType):
               help="Shortest and longest wavelength of the profile, m.")
 @click.option("--viscous", is_flag=True,
               help="Run the viscous-damped variant beside it (presets with viscous dampers).")
-@click.option("--workers", type=int, default=None,
-              help="Local worker processes [default: one per core].")
-@click.option("--quiet", is_flag=True, help="No progress bar on stderr.")
+@click.option("--fresh", is_flag=True,
+              help="Ignore and restart the journal (recompute every run).")
 @click.option("--out", required=True, type=click.Path(file_okay=False),
-              help="Output directory: ride.nc, ride.png, report.md.")
+              help="Output directory: ride.nc, ride.png, report.md and the journal of "
+                   "finished runs, ride.journal.jsonl (a stopped study resumes from it).")
+@_with(_ENGINE_OPTIONS)
 @click.pass_context
 def ride(ctx, vehicle, system_file, vparams, track, speeds, distance, treatment, seed,
-         harmonics, wavelengths, viscous, workers, quiet, out) -> None:
+         harmonics, wavelengths, viscous, fresh, out, workers, scheduler, dask_workers,
+         quiet) -> None:
     """A vehicle (preset or model file) on a track (PSD or track file) at several speeds:
     comfort and damper figures.
 
@@ -626,6 +628,7 @@ def ride(ctx, vehicle, system_file, vparams, track, speeds, distance, treatment,
     _check_flags(positive=[("--distance", distance)], counts=[("--harmonics", harmonics),
                                                                ("--workers", workers)],
                  finite=[("--speeds", speeds)])
+    engine = _engine(workers, scheduler, dask_workers)
     if len(wavelengths) != 2:
         raise ModelError(f"`--wavelengths` ({wavelengths}) must be two numbers: the shortest "
                          "and the longest wavelength in m.")
@@ -639,10 +642,11 @@ def ride(ctx, vehicle, system_file, vparams, track, speeds, distance, treatment,
                              f"{track} gives its own ([random] seed, harmonics, wavelengths).")
     ds = run(vehicle, system=system_file, track=track, speeds=speeds, distance=distance,
              treatment=treatment, seed=seed, wavelengths=tuple(wavelengths), harmonics=harmonics,
-             params=dict(vparams), viscous=viscous, workers=workers, out=out,
-             progress=not quiet)
+             params=dict(vparams), viscous=viscous, engine=engine, out=out,
+             resume=not fresh, progress=not quiet)
     bad = int((ds.status != "success").sum())
-    click.echo(f"wrote {out}/ride.nc, ride.png, report.md: {ds.sizes['speed']} speeds"
+    reused = f" ({ds.attrs['n_reused']} from the journal)" if ds.attrs["n_reused"] else ""
+    click.echo(f"wrote {out}/ride.nc, ride.png, report.md: {ds.sizes['speed']} speeds{reused}"
                + (f", {bad} runs failed" if bad else ", all succeeded"))
 
 

@@ -2,8 +2,11 @@
 figures per speed, as an xarray dataset, figures and a short report.
 
 Every speed runs the *same* profile (one realization of the PSD, from ``seed``) over
-``distance`` metres from a static start (`stickslip.track.static_start`), on local processes.
-Per speed it records, at the carbody floor over each bogie and at the centre: the Wb-weighted
+``distance`` metres from a static start (`stickslip.track.static_start`), on local processes or a
+Dask cluster through the sweep's engines (`stickslip.sweep.engines.run_tasks`). Every finished
+run is appended to a journal (``out/ride.journal.jsonl``, the sweep's format): a stopped study
+resumes where it stopped, and a changed case (vehicle, track, distance, treatment...) is
+recomputed, never mixed in. Per speed it records, at the carbody floor over each bogie and at the centre: the Wb-weighted
 rms acceleration, Sperling's Wz, the EN 12299 vertical comfort term (``6 a_ZP95^Wb``, NaN when
 the run is shorter than one 5-s window) and the peak acceleration; per friction element: stick
 fraction, dissipated energy and stick-slip cycles; and the solve's wall time and events. With
@@ -19,9 +22,9 @@ a measured profile, its own settings).
 
 from __future__ import annotations
 
+import contextlib
+import dataclasses
 import math
-import os
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -80,8 +83,6 @@ def floor_arms(system) -> tuple[float, float, float]:
 def run_speed(case: RideCase, speed: float, variant: str = "") -> dict:
     """One speed: simulate and measure (module docstring). Never raises: a failure is
     recorded in ``status``/``message``."""
-    import dataclasses
-
     from . import BodyPoint, simulate
     from .ride import comfort_vertical, damper, point_acceleration, sperling, uniform
     from .ride import weighted_rms
@@ -122,16 +123,55 @@ def run_speed(case: RideCase, speed: float, variant: str = "") -> dict:
     return out
 
 
+def ride_batch(case: RideCase, batch) -> list:
+    """The runs of one task: ``[(key, run_speed(...)), ...]`` for ``(key, (speed, variant))``
+    (a module-level function: local workers and Dask pickle it)."""
+    return [(key, run_speed(case, v, var)) for key, (v, var) in batch]
+
+
+def _warm(case: RideCase, speed: float) -> None:
+    """Load the kernels of the case's treatment (numba's on-disk cache) before the workers
+    fork, so that they inherit them: a 1-ms run."""
+    from . import Harmonic, simulate
+    from .treatments import make_treatment
+
+    with contextlib.suppress(Exception):
+        simulate(case.system(speed), Harmonic(1e-3, 1.0), make_treatment(case.treatment, {}),
+                 t_span=1e-3, raise_on_failure=False, record=False)
+
+
+def run_config(case: RideCase, speed: float, variant: str) -> dict:
+    """What a run's journal entry is keyed on: the whole case (a track file by its SHA-256
+    too), the speed and the variant."""
+    from ._toml import sha256
+    from .track_files import is_track_file
+
+    cfg = {"study": "ride", "case": dataclasses.asdict(case), "speed": speed,
+           "variant": variant}
+    if is_track_file(case.track):
+        cfg["track_sha256"] = sha256(Path(case.track))
+    return cfg
+
+
 def ride(vehicle: str | None = None, *, system=None, track: str = "fra:4",
          speeds=(10.0, 20.0, 30.0, 40.0), distance: float = 1000.0, treatment: str = "exact",
          seed: int = 1, wavelengths=(2.0, 100.0), harmonics: int = 200, params=None,
-         viscous: bool = False, workers: int | None = None, out=None, progress: bool = True):
+         viscous: bool = False, workers: int | None = None, engine=None, out=None,
+         journal=None, resume: bool = True, progress: bool = True):
     """Run the ride study and return its `xarray.Dataset` (written to ``out/ride.nc`` with
     figures and ``report.md`` when ``out`` is given). ``vehicle``: a preset's name, or
-    ``system``: a model file's path (module docstring)."""
+    ``system``: a model file's path (module docstring).
+
+    ``engine``: `stickslip.sweep.Processes` (default, ``workers`` local processes, all cores
+    without it) or `stickslip.sweep.Dask`. ``journal``: the record of finished runs (default
+    ``out/ride.journal.jsonl`` with ``out``, none without); ``resume=False`` starts it afresh.
+    ``attrs["n_computed"]``/``attrs["n_reused"]`` count the runs computed and taken from it."""
     import xarray as xr
 
     from .model.files import file_factory
+    from .sweep.engines import Dask, Processes, run_tasks
+    from .sweep.journal import Journal, read_journal
+    from .sweep.plan import point_key
 
     speeds = [float(v) for v in speeds]
     if not speeds or any(not v > 0 for v in speeds):
@@ -159,34 +199,51 @@ def ride(vehicle: str | None = None, *, system=None, track: str = "fra:4",
     if "carbody" not in {b.name for b in sy.bodies}:
         raise ModelError(f"{case.subject} has no body named 'carbody': the ride figures are "
                          "taken on the carbody floor.")
+    if engine is None:
+        engine = Processes(workers)
+    elif workers is not None:
+        raise ModelError("give `workers` (local processes) or `engine`, not both.")
+    if not isinstance(engine, Processes | Dask):
+        raise ModelError(f"`engine` ({engine!r}) must be Processes(...) or Dask(...).")
+    if out is not None:
+        from .io import output_dir
+
+        out = output_dir(out)
+    jpath = Path(journal) if journal is not None else (
+        out / "ride.journal.jsonl" if out is not None else None)
     variants = [""] + (["viscous"] if viscous else [])
-    jobs = [(v, var) for var in variants for v in speeds]
-    workers = workers or os.cpu_count() or 1
-    results = {}
-    bar = None
-    if progress:
+    configs = {}
+    runs = {}
+    for var in variants:
+        for v in speeds:
+            cfg = run_config(case, v, var)
+            configs[point_key(cfg)] = cfg
+            runs[point_key(cfg)] = (v, var)
+    done = {}
+    if jpath is not None:
+        if resume:
+            done = {k: r for k, r in read_journal(jpath).items() if k in runs}
+        else:
+            with contextlib.suppress(FileNotFoundError):
+                jpath.unlink()
+    todo = [[(k, runs[k])] for k in runs if k not in done]  # one run per task
+    n_reused = len(runs) - len(todo)
+    if todo:
         from tqdm import tqdm
 
-        bar = tqdm(total=len(jobs), unit="run", desc="ride", leave=False)
-    if workers == 1:
-        for v, var in jobs:
-            results[(v, var)] = run_speed(case, v, var)
-            if bar:
-                bar.update()
-    else:
-        with ProcessPoolExecutor(max_workers=min(workers, len(jobs))) as ex:
-            futs = {ex.submit(run_speed, case, v, var): (v, var) for v, var in jobs}
-            from concurrent.futures import as_completed
-
-            for f in as_completed(futs):
-                results[futs[f]] = f.result()
-                if bar:
-                    bar.update()
-    if bar:
-        bar.close()
+        tasks = run_tasks(engine, ride_batch, (case,), todo, warm=lambda: _warm(case, speeds[0]))
+        with contextlib.closing(tasks), Journal(jpath) as jr, \
+                tqdm(total=len(todo), unit="run", desc="ride", leave=False,
+                     disable=not progress) as bar:
+            for results in tasks:
+                done.update(results)
+                jr.append(results, configs)
+                bar.update(len(results))
+    results = {runs[k]: done[k] for k in runs}
     ds = _dataset(xr, case, speeds, variants, results, sy)
+    ds.attrs.update(n_computed=len(todo), n_reused=n_reused, engine=engine.describe())
     if out is not None:
-        _write(ds, Path(out), case)
+        _write(ds, out, case)
     return ds
 
 
@@ -238,7 +295,6 @@ def _write(ds, out: Path, case) -> None:
 
     from .sweep.dataset import write_dataset
 
-    out.mkdir(parents=True, exist_ok=True)
     write_dataset(ds, out / "ride.nc")
     v = ds.speed.values
     fig, ax = plt.subplots(1, 2, figsize=(10, 3.8))

@@ -145,28 +145,38 @@ def batch_size_for(batch_size, n_todo, engine, n_treatments) -> int:
 
 
 def execute(engine, plan, batches) -> Iterator[list]:
-    """Run ``batches`` of ``(key, config)`` on ``engine``; yield each batch's results as it
-    finishes (in completion order)."""
-    factories = (plan.system, plan.excitation)
+    """Run ``batches`` of sweep points ``(key, config)`` on ``engine``; yield each batch's
+    results as it finishes (in completion order)."""
+    yield from run_tasks(engine, run_batch, (plan.system, plan.excitation), batches,
+                         warm=lambda: warm_up(plan))
+
+
+def run_tasks(engine, task, args, batches, warm=None) -> Iterator[list]:
+    """``task(*args, batch)`` for every batch on ``engine`` (local processes or Dask), each
+    batch's ``[(key, result), ...]`` yielded as it finishes; ``warm()`` loads the kernels
+    first (before the local workers fork, so that they inherit them). A task never raises for
+    one point (it records the failure). SIGINT/SIGTERM stop it cleanly: workers killed,
+    nothing half-yielded."""
     if isinstance(engine, Dask):
-        yield from _execute_dask(engine, factories, batches)
+        yield from _execute_dask(engine, task, args, batches)
         return
     if engine.n_workers == 1 or len(batches) == 1:
-        warm_up(plan)
+        if warm is not None:
+            warm()
         for b in batches:
-            yield run_batch(*factories, b)
+            yield task(*args, b)
         return
     import multiprocessing as mp
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
     method = "fork" if sys.platform.startswith("linux") else "spawn"
-    if method == "fork":
-        warm_up(plan)  # the forked workers inherit the loaded kernels
+    if method == "fork" and warm is not None:
+        warm()  # the forked workers inherit the loaded kernels
     ex = ProcessPoolExecutor(max_workers=min(engine.n_workers, len(batches)),
                              mp_context=mp.get_context(method), initializer=_worker_init)
     with _terminate_on_signal(ex):
         try:
-            pending = {ex.submit(run_batch, *factories, b) for b in batches}
+            pending = {ex.submit(task, *args, b) for b in batches}
             while pending:
                 finished, pending = wait(pending, return_when=FIRST_COMPLETED)
                 for f in finished:
@@ -213,7 +223,7 @@ def _terminate_on_signal(ex):
             os.kill(os.getpid(), signal.SIGTERM)
 
 
-def _execute_dask(engine: Dask, factories, batches) -> Iterator[list]:
+def _execute_dask(engine: Dask, task, args, batches) -> Iterator[list]:
     import logging
 
     from distributed import Client, LocalCluster, as_completed
@@ -232,8 +242,7 @@ def _execute_dask(engine: Dask, factories, batches) -> Iterator[list]:
         client, own = Client(cluster), True
     try:
         n = len(batches)
-        futures = client.map(run_batch, [factories[0]] * n, [factories[1]] * n, batches,
-                             pure=False)
+        futures = client.map(task, *([a] * n for a in args), batches, pure=False)
         with _signals_deferred() as received:
             ac = as_completed(futures)
             while True:

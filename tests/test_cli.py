@@ -133,7 +133,24 @@ def test_simulate_a_vehicle_preset(tmp_path, capsys):
 
     sy = three_piece_wagon(speed=25.0, damping="constant", load="empty")
     assert all(name in df.columns for name in sy.dof_names)
-    assert f"Ff{sy.n_friction}" in df.columns and "wedge_front_lefta" in out
+    assert "wedge_front_lefta" in out
+    # element columns named from the elements, each the quantity of that element
+    assert not sy.paper_notation
+    for j, nm in enumerate(sy.friction_names):
+        for q in ("vrel", "Ff", "mode"):
+            assert f"{q}_{nm}" in df.columns
+    assert [c for c in df.columns if c.startswith("Fel_")] == [f"Fel_{k}" for k in
+                                                                sy.spring_names]
+    from stickslip import Exact, Harmonic, simulate
+
+    res = simulate(sy, Harmonic(0.003, 20.0), Exact(), t_span=0.5)
+    j = sy.friction_names.index("wedge_front_lefta")
+    np.testing.assert_array_equal(df["Ff_wedge_front_lefta"], res.Ff[:, j])
+    np.testing.assert_array_equal(df["vrel_wedge_front_lefta"], res.vrel[:, j])
+    k = len(sy.spring_names) - 1
+    np.testing.assert_array_equal(df[f"Fel_{sy.spring_names[k]}"], res.Fel[:, k])
+    summ = res.summary()["max_abs"]
+    assert summ["Ff_wedge_front_lefta"] == np.abs(res.Ff[:, j]).max()
 
 
 @pytest.mark.parametrize("extra,match", [

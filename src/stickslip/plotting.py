@@ -149,6 +149,13 @@ def plot_displacements(ax, res, w) -> None:
     ax.set_ylabel("displacement [mm]")
 
 
+def _element_label(sy, quantity, j) -> str:
+    """A friction element's curve label: its CSV column (``vrel1 (primary)`` in the seed's
+    notation, ``vrel_<name>`` otherwise)."""
+    lab = sy.element_label(quantity, "friction", j)
+    return f"{lab} ({sy.friction_names[j]})" if sy.paper_notation else lab
+
+
 def plot_velocities(ax, res, w) -> None:
     # seed Fig. 2: bogie orange, carbody blue, track black; relative velocities dotted
     col = ("tab:orange", "tab:blue") + STAGE_COLORS[2:]
@@ -158,26 +165,28 @@ def plot_velocities(ax, res, w) -> None:
                 else nm)
     for i, nm in enumerate(res.system.input_names):
         ax.plot(res.t[w], res.du[w, i] * 1e3, color="k", lw=1.0, label=f"track velocity {nm}'")
-    for j, nm in enumerate(res.system.friction_names):
+    for j in range(res.system.n_friction):
         ax.plot(res.t[w], res.vrel[w, j] * 1e3, color=col[j % len(col)], ls=":", lw=1.4,
-                label=f"vrel{j + 1} ({nm})")
+                label=_element_label(res.system, "vrel", j))
     ax.set_ylabel("velocity [mm/s]")
 
 
 def plot_vrel(ax, res, w, zoom=None, style=None, label=None) -> None:
     st = style or {}
-    for j, nm in enumerate(res.system.friction_names):
+    for j in range(res.system.n_friction):
         ax.plot(res.t[w], res.vrel[w, j] * 1e3, color=STAGE_COLORS[j % 6],
-                label=f"vrel{j + 1} ({nm})" + (f", {label}" if label else ""), **st)
+                label=_element_label(res.system, "vrel", j) + (f", {label}" if label else ""),
+                **st)
     ax.set_ylabel("relative velocity [mm/s]")
     ax.axhline(0.0, color="0.5", lw=0.5)
 
 
 def plot_forces(ax, res, w, style=None, label=None) -> None:
     st = style or {}
-    for j, nm in enumerate(res.system.friction_names):
+    for j in range(res.system.n_friction):
         ax.plot(res.t[w], res.Ff[w, j], color=STAGE_COLORS[j % 6],
-                label=f"Ff{j + 1} ({nm})" + (f", {label}" if label else ""), **st)
+                label=_element_label(res.system, "Ff", j) + (f", {label}" if label else ""),
+                **st)
     ax.set_ylabel("friction force Ff [N]")
 
 

@@ -225,18 +225,20 @@ class Result:
             cols[nm] = self.q[:, i]
         for i, nm in enumerate(s.velocity_names):
             cols[nm] = self.v[:, i]
+        # element columns: the seed's numbers (vrel1 ...), else the elements' names
+        lab = s.element_label
         for j in range(s.n_friction):
-            cols[f"vrel{j + 1}"] = self.vrel[:, j]
+            cols[lab("vrel", "friction", j)] = self.vrel[:, j]
         fel = self.Fel
         for j in range(fel.shape[1]):
-            cols[f"Fel{j + 1}"] = fel[:, j]
+            cols[lab("Fel", "spring", j)] = fel[:, j]
         for j in range(s.n_friction):
-            cols[f"Ff{j + 1}"] = self.Ff[:, j]
+            cols[lab("Ff", "friction", j)] = self.Ff[:, j]
         for j in range(s.n_friction):
-            cols[f"mode{j + 1}"] = self.mode[:, j]
+            cols[lab("mode", "friction", j)] = self.mode[:, j]
         if self.friction_state is not None:  # LuGre: bristle deflection (m); Dahl: force (N)
             for j in range(s.n_friction):
-                cols[f"zf{j + 1}"] = self.friction_state[:, j]
+                cols[lab("zf", "friction", j)] = self.friction_state[:, j]
         cols["h"] = self.h
         return cols
 
@@ -334,12 +336,14 @@ class Result:
 
     def max_abs(self) -> dict[str, float]:
         """Largest ``|y_i|`` per DOF and ``|Ff_j|`` per friction element
-        (`stickslip.metrics.max_abs` as a dict keyed by DOF names and ``Ff1, Ff2, ...``)."""
+        (`stickslip.metrics.max_abs` as a dict keyed by DOF names and the CSV's friction-force
+        columns: ``Ff1, Ff2`` for the seed, ``Ff_<element>`` otherwise)."""
         from .metrics import max_abs
 
         y, f = max_abs(self)
-        out = {nm: float(y[i]) for i, nm in enumerate(self.system.dof_names)}
-        out.update({f"Ff{j + 1}": float(f[j]) for j in range(f.size)})
+        sy = self.system
+        out = {nm: float(y[i]) for i, nm in enumerate(sy.dof_names)}
+        out.update({sy.element_label("Ff", "friction", j): float(f[j]) for j in range(f.size)})
         return out
 
     def summary(self) -> dict[str, Any]:

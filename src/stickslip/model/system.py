@@ -318,6 +318,25 @@ class System:
         return self.springs.names
 
     @property
+    def paper_notation(self) -> bool:
+        """Whether the seed's numbered names label this system's element columns (``vrel1``,
+        ``Fel1``, ``Ff1``, ``mode1`` = primary, k1 ...): its friction elements are the seed's
+        ``primary`` (and ``secondary``) and its springs ``k1`` (and ``k2``) -- `seed_2dof` and
+        `base_excited_1dof`. Every other system's columns are named from its elements."""
+        m, p = self.n_friction, len(self.spring_names)
+        return (1 <= m <= 2 and self.friction_names == ("primary", "secondary")[:m]
+                and p <= 2 and self.spring_names == ("k1", "k2")[:p])
+
+    def element_label(self, quantity: str, kind: str, j: int) -> str:
+        """The column / key of ``quantity`` of element j (``kind``: ``"friction"`` or
+        ``"spring"``): ``f"{quantity}{j + 1}"`` in the seed's notation (`paper_notation`),
+        else ``f"{quantity}_{name}"``."""
+        if self.paper_notation:
+            return f"{quantity}{j + 1}"
+        names = self.friction_names if kind == "friction" else self.spring_names
+        return f"{quantity}_{names[j]}"
+
+    @property
     def damper_names(self) -> tuple[str, ...]:
         return self.dampers.names
 

@@ -2,11 +2,13 @@
 figures per speed, as an xarray dataset, figures and a short report.
 
 Every speed runs the *same* profile (one realization of the PSD, from ``seed``) over
-``distance`` metres from a static start (`stickslip.track.static_start`), on local processes or a
-Dask cluster through the sweep's engines (`stickslip.sweep.engines.run_tasks`). Every finished
-run is appended to a journal (``out/ride.journal.jsonl``, the sweep's format): a stopped study
-resumes where it stopped, and a changed case (vehicle, track, distance, treatment...) is
-recomputed, never mixed in. Per speed it records, at the carbody floor over each bogie and at the centre: the Wb-weighted
+``distance`` metres from a static start (`stickslip.track.static_start`), on local processes
+or a Dask cluster through the sweep's engines (`stickslip.sweep.engines.run_tasks`). Every
+finished run is appended to a journal (``out/ride.journal.jsonl``, the sweep's format): a
+stopped study resumes where it stopped, and a changed case (vehicle, track, distance,
+treatment...) is recomputed, never mixed in.
+
+Per speed it records, at the carbody floor over each bogie and at the centre: the Wb-weighted
 rms acceleration, Sperling's Wz, the EN 12299 vertical comfort term (``6 a_ZP95^Wb``, NaN when
 the run is shorter than one 5-s window) and the peak acceleration; per friction element: stick
 fraction, dissipated energy and stick-slip cycles; and the solve's wall time and events. With

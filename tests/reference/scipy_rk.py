@@ -8,8 +8,8 @@ time it as the peer.
 Karnopp's stick forces are the consistent ones: for the stuck set S, the forces that make the
 stuck stages' relative accelerations zero -- in the band's outer half ``-rate (|g| - eta/2)
 sign(g)``, ``rate`` half the friction-free structure's highest natural frequency or the
-track's (docs/treatments.md) -- each saturated at FsMax, found by enumerating the 3^|S| assignments (free / +FsMax / -FsMax) of
-the two-element box problem.
+track's (docs/treatments.md) -- each saturated at FsMax, found by enumerating the 3^|S|
+assignments (free / +FsMax / -FsMax) of the two-element box problem.
 """
 
 from __future__ import annotations

@@ -151,7 +151,7 @@ def run_config(case: RideCase, speed: float, variant: str) -> dict:
     cfg = {"study": "ride", "case": dataclasses.asdict(case), "speed": speed,
            "variant": variant}
     if is_track_file(case.track):
-        cfg["track_sha256"] = sha256(Path(case.track))
+        cfg["track_sha256"] = sha256(case.track, "track file")
     return cfg
 
 

@@ -258,14 +258,27 @@ def test_parallel_elements_act_as_one_with_the_summed_limit(treatment):
     # determined (any split within the limits), their sum is -- and it is that of one element
     # with the summed limit. The defined answer: the split in proportion to the limits.
     exc = Harmonic(0.01, 20.0)
+    # (Karnopp: two RK runs whose rounding differs, so may their steps: tight tolerances,
+    # and `two` at `one`'s steps by cubic Hermite interpolation)
+    kw = {} if isinstance(treatment, Exact) else dict(rtol=1e-10, atol=1e-12)
     two = simulate(_one_body(None, [(300.0, 300.0), (100.0, 100.0)]), exc, treatment,
-                   t_span=1.0)
-    one = simulate(_one_body(None, [(400.0, 400.0)]), exc, treatment, t_span=1.0)
-    tol = 1e-12 if isinstance(treatment, Exact) else 1e-9
-    assert np.abs(two.q - one.q).max() <= tol + 1e-9 * np.abs(one.q).max()
-    # (Karnopp: two RK runs whose rounding differs, so their steps may: to the tolerance)
-    tol_f = 1e-6 if isinstance(treatment, Exact) else 1e-7 * 400.0
-    assert np.abs(two.Ff.sum(axis=1) - one.Ff[:, 0]).max() <= tol_f
+                   t_span=1.0, **kw)
+    one = simulate(_one_body(None, [(400.0, 400.0)]), exc, treatment, t_span=1.0, **kw)
+    if isinstance(treatment, Exact):
+        assert np.abs(two.q - one.q).max() <= 1e-12 + 1e-9 * np.abs(one.q).max()
+    else:
+        from scipy.interpolate import CubicHermiteSpline
+
+        q2 = CubicHermiteSpline(two.t, two.q[:, 0], two.v[:, 0])(one.t)
+        assert np.abs(q2 - one.q[:, 0]).max() <= 1e-9
+    if isinstance(treatment, Exact):
+        assert np.abs(two.Ff.sum(axis=1) - one.Ff[:, 0]).max() <= 1e-6
+    else:  # the summed force at `one`'s steps inside stick spans of both (linear there)
+        f2 = np.interp(one.t, two.t, two.Ff.sum(axis=1))
+        stuck2 = np.interp(one.t, two.t, (two.mode == 0).all(axis=1).astype(float)) == 1.0
+        both = stuck2 & (one.mode[:, 0] == 0)
+        assert both.sum() > 1000
+        assert np.abs(f2 - one.Ff[:, 0])[both].max() <= 1e-5 * 400.0
     assert np.all(np.abs(two.Ff) <= np.array([300.0, 100.0]) * (1 + 1e-9))
     if isinstance(treatment, Exact):
         stuck = (two.mode == 0).all(axis=1)

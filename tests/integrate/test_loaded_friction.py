@@ -280,3 +280,28 @@ def test_a_normal_force_that_touches_zero_does_not_chatter():
     assert abs(res.energy_balance()["relative"]) < 1e-10
     N = sy.normal_force(np.hstack([res.q, res.v]), res.u, res.du)[:, 0]
     assert np.all(np.abs(res.Ff[:, 0]) <= MU_S * N * (1 + 1e-9) + 1e-9)
+
+
+@pytest.mark.parametrize("seed, n_bodies, n_friction, damping", [
+    (513359268, 2, 2, True), (584598713, 3, 3, False)])
+def test_numerical_propagation_sees_a_slip_shorter_than_a_sample(seed, n_bodies, n_friction,
+                                                                  damping):
+    """A load-dependent element that breaks away and sticks again 0.38 ms (0.28 ms) later,
+    within the first eighth of a 10-ms DOP853 step: its relative velocity rises to 9e-6 m/s and
+    falls back before any sample sees it. The numerical propagator took it for one that never
+    rose, restarted at the same instant and stopped with a false chattering error (two draws
+    of `benchmarks/fuzz.py`). Now both propagations give the same events and states."""
+    from property_checks import structure, track
+
+    sy = structure(seed, n_bodies, n_friction, False, damping, 1.0, True)
+    exc, _ = track(seed, "harmonic")
+    ex = simulate(sy, exc, Exact(), t_span=1.0)
+    num = simulate(sy, exc, Exact(propagation="numerical"), t_span=1.0, rtol=1e-12,
+                   atol=1e-14)
+    assert [(j, k) for _, j, k in ex.events] == [(j, k) for _, j, k in num.events]
+    assert np.abs(ex.events["t"] - num.events["t"]).max() < 1e-9
+    assert np.abs(ex.q[~ex.is_event] - num.q[~num.is_event]).max() < 1e-9
+    # the short slip is in the run: a breakaway followed by a stick within 0.5 ms
+    t, j, k = ex.events["t"], ex.events["element"], ex.events["kind"]
+    assert any(k[a] == "slip" and k[b] == "stick" and j[a] == j[b] and t[b] - t[a] < 5e-4
+               for a in range(len(t)) for b in range(a + 1, len(t)))

@@ -362,10 +362,33 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
                     if smp[e, q] > gtol[e]:
                         za[e] = 0  # armed from this sample on
                     elif smp[e, q] < -1e3 * gtol[e]:
-                        # it never rose: the mode was wrong from its start (an element that
-                        # broke away or reversed and is held at once) -- the event is there
-                        sig = 0.0
-                        estar = e
+                        # clearly negative: either it rose and fell back before a sample saw
+                        # it (a slip shorter than an eighth of the step: 0.38 ms in a 10-ms
+                        # step was measured), or it never rose -- the mode was wrong from its
+                        # start. Halving towards the start tells them apart
+                        s_neg = q / 8.0
+                        f_neg = smp[e, q]
+                        s_ = s_neg
+                        rose = False
+                        for _ in range(44):
+                            s_ *= 0.5
+                            f_ = _gd(Fd, yold, t, h, s_, slot, e, Ev, n2, ki, z, em, mode,
+                                     wtmp, False)
+                            if f_ > gtol[e]:
+                                rose = True
+                                break
+                            if f_ < -1e3 * gtol[e]:
+                                s_neg = s_
+                                f_neg = f_
+                        if rose:  # its first root after the start lies in (s_, s_neg]
+                            rt = _root(Fd, yold, t, h, slot, e, Ev, n2, ki, z, em, mode, wtmp,
+                                       False, s_, s_neg, f_, f_neg)
+                            if sig < 0.0 or rt < sig:
+                                sig = rt
+                                estar = e
+                        else:
+                            sig = 0.0
+                            estar = e
                         break
                     continue
                 if smp[e, q] <= 0.0:

@@ -33,6 +33,14 @@ FOUND = [
     # touchdown value) and slipped it against its velocity; 4.3 mm off DOP853 and Karnopp
     dict(seed=436487150, n_bodies=3, n_friction=3, pitch=False, damping=False,
          kinetic_ratio=0.7, loaded=True, kind="harmonic"),
+    # Karnopp held the relative velocity at its band's edge, where it entered: rounding
+    # crossed the discontinuity every step, 10^7 steps for 0.7 s at eta = 1e-4 (now 12 345)
+    dict(seed=6010909, n_bodies=1, n_friction=1, pitch=False, damping=True,
+         kinetic_ratio=1.0, loaded=True, kind="harmonic"),
+    # a 0.38-ms slip inside the first eighth of a DOP853 step: the numerical cross-check took
+    # it for a wrong mode and stopped as chattering (reported "unavailable"; now 2e-14 m)
+    dict(seed=513359268, n_bodies=2, n_friction=2, pitch=False, damping=True,
+         kinetic_ratio=1.0, loaded=True, kind="harmonic"),
 ]
 
 

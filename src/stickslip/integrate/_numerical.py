@@ -350,9 +350,9 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
         sig = -1.0
         estar = -1
         for e in range(ne):
-            # a function at zero when the mode starts is unarmed: it fires only if it goes
-            # clearly negative (the mode chosen was wrong), and is armed once it has risen
-            # above its tolerance -- numerical samples cannot resolve a deflated root
+            # a function at zero when the mode starts is unarmed: it is armed once it has risen
+            # above its tolerance (numerical samples cannot resolve a deflated root), and a
+            # clearly negative sample before that is a short rise and fall, or a wrong mode
             smp[e, 0] = ga[e]
             for q in range(1, 9):
                 smp[e, q] = _gd(Fd, yold, t, h, q / 8.0, slot, e, Ev, n2, ki, z, em, mode,

@@ -37,11 +37,9 @@ FOUND = [
     # crossed the discontinuity every step, 10^7 steps for 0.7 s at eta = 1e-4 (now 12 345)
     dict(seed=6010909, n_bodies=1, n_friction=1, pitch=False, damping=True,
          kinetic_ratio=1.0, loaded=True, kind="harmonic"),
-    # a 0.38-ms slip inside the first eighth of a DOP853 step: the numerical cross-check took
-    # it for a wrong mode and stopped as chattering (reported "unavailable"; now 2e-14 m)
-    dict(seed=513359268, n_bodies=2, n_friction=2, pitch=False, damping=True,
-         kinetic_ratio=1.0, loaded=True, kind="harmonic"),
 ]
+# (the draws whose DOP853 cross-check stopped as false chattering, reported "unavailable",
+# are tests/integrate/test_loaded_friction.py::test_numerical_propagation_sees_a_slip_...)
 
 
 def test_draws_the_fuzz_found():

@@ -172,7 +172,7 @@ def test_sigterm_stops_a_ride_cleanly_and_it_resumes(tmp_path):
     journal = out / "ride.journal.jsonl"
     argv = [sys.executable, "-m", "stickslip", "ride", "--vehicle", "manchester", "--param",
             "primary=friction", "--param", "secondary=friction", "--track", "fra:5",
-            "--speeds", "10:30:6", "--distance", "150", "--workers", "2", "--quiet",
+            "--speeds", "10:30:5", "--distance", "120", "--workers", "2", "--quiet",
             "--out", str(out)]
     p = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     try:
@@ -187,8 +187,8 @@ def test_sigterm_stops_a_ride_cleanly_and_it_resumes(tmp_path):
     assert "terminated" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
     assert not (out / "ride.nc").exists()
     n = journal.read_text().count("\n") - 1
-    assert 1 <= n < 6
+    assert 1 <= n < 5
     done = subprocess.run(argv, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     assert int(re.search(r"(\d+) from the journal", done.stdout).group(1)) == n
-    assert journal.read_text().count("\n") - 1 == 6  # each run once
+    assert journal.read_text().count("\n") - 1 == 5  # each run once

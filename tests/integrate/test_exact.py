@@ -284,9 +284,6 @@ def test_karnopp_velocity_leaves_the_band_edge():
     """A relative velocity that enters the band is drawn to its inner half, instead of staying
     at the band's edge where rounding crosses the discontinuity every step (found by
     `benchmarks/fuzz.py`: 10^7 steps for 0.7 s of this one-mass case at eta = 1e-4)."""
-    import sys
-
-    sys.path.insert(0, str(__import__("pathlib").Path(__file__).resolve().parents[1]))
     from property_checks import structure, track
 
     sy = structure(6010909, 1, 1, False, True, 1.0, True)

@@ -62,14 +62,19 @@ def input_step_bound(ki) -> float:
     return min(INPUT_TURN / w if w > 0.0 else math.inf, shortest)
 
 
-def _parameters(treatment) -> np.ndarray:
+def _parameters(treatment, system, exc, t_span) -> np.ndarray:
+    """The kernels' ``tpar``: ``[C, stick_level]``, the dynamic models' four, or Karnopp's
+    ``[eta, rate]`` (``rate``: `KARNOPP_RELAX` times the fastest natural frequency or input
+    harmonic, or ``1 / t_span``)."""
     if isinstance(treatment, Regularized):
         return np.array([treatment.C, treatment.stick_level])
     if isinstance(treatment, LuGreModel):
         return np.array([treatment.sigma0, treatment.sigma1, treatment.v_stribeck, 0.0])
     if isinstance(treatment, DahlModel):
         return np.array([treatment.sigma0, treatment.alpha, 0.0, 1.0])
-    return np.array([treatment.eta, 0.0])
+    w, _ = input_scales(exc)
+    return np.array([treatment.eta,
+                     KARNOPP_RELAX * max(system.omega_max, w, 1.0 / t_span)])
 
 
 def _internal_state(system, treatment, s):
@@ -109,10 +114,7 @@ def solve(system, excitation, treatment, s) -> RunOutput:
     km = system.kernel_model()
     y0, atol = _internal_state(system, treatment, s)
     exc = kernel_input(excitation, system.input_delays)
-    tpar = _parameters(treatment)
-    if isinstance(treatment, Karnopp):
-        w, _ = input_scales(exc)
-        tpar[1] = KARNOPP_RELAX * max(system.omega_max, w, 1.0 / (s.t1 - s.t0))
+    tpar = _parameters(treatment, system, exc, s.t1 - s.t0)
     A, B, C, E = (np.array(x) for x in (tab.a, tab.b, tab.c, tab.e))
     # one compiled signature for every structure: sizes are run-time values (a kernel
     # specialized per shape ran 11 % faster on the seed's tanh case but compiled for 15-30 s

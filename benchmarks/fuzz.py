@@ -11,8 +11,10 @@ summary (also when stopped with Ctrl-C); every failure with its parameters, so t
 be replayed: ``check(**parameters)`` from ``tests/property_checks.py``.
 
 The draws are a fixed sequence for a seed, so a long run can be done in parts: ``--start K``
-runs draws K..n-1 (a run stopped after K structures continues there). About 1.3 CPU-seconds a
-structure (two thirds in the Python/scipy reference): 10⁴ take about 3.6 CPU-hours.
+runs draws K..n-1 (a run stopped after K structures continues there). About 2.6 CPU-seconds a
+structure on a shared 2-core machine (four fifths in the Python/scipy reference, which steps
+DOP853 at 1/100 of the fastest period so as not to step over an event): 10⁴ take about 7
+CPU-hours, 3.6 hours with ``--jobs 2``; run it in parts with ``--start``.
 """
 
 from __future__ import annotations

@@ -5,6 +5,7 @@ propagations (closed form vs DOP853), and convergence (Karnopp as eta shrinks)."
 
 from __future__ import annotations
 
+import bisect
 import math
 
 import numpy as np
@@ -46,27 +47,49 @@ def track(seed, kind):
 
 
 def _track_fn(exc, delays):
-    """The track each channel sees, from the excitation's own formulas (a spline: scipy's)."""
-    d = np.asarray(delays, float)
+    """The track each channel sees, from the excitation's own formulas (a spline: scipy's
+    coefficients), written out in scalar Python: the reference calls it at every stage of
+    every step (numpy's per-call overhead on two channels was most of a fuzz draw)."""
+    d = [float(v) for v in delays]
     if isinstance(exc, HarmonicSum):  # x = sum A sin(w t + phi), written out
-        A, w, phi = (np.array([getattr(h, k) for h in exc.terms])[:, None]
-                     for k in ("amplitude", "omega", "phase"))
+        terms = [(h.amplitude, h.omega, h.phase) for h in exc.terms]
 
         def harmonic(t):
-            th = w * (t - d)[None, :] + phi
-            s, c = np.sin(th), np.cos(th)
-            return (A * s).sum(0), (A * w * c).sum(0), -(A * w * w * s).sum(0)
+            u, du, ddu = [], [], []
+            for di in d:
+                a0 = a1 = a2 = 0.0
+                for A, w, phi in terms:
+                    th = w * (t - di) + phi
+                    s, c = math.sin(th), math.cos(th)
+                    a0 += A * s
+                    a1 += A * w * c
+                    a2 -= A * w * w * s
+                u.append(a0)
+                du.append(a1)
+                ddu.append(a2)
+            return np.array(u), np.array(du), np.array(ddu)
 
         return harmonic
     from scipy.interpolate import CubicSpline
 
     cs = CubicSpline(exc.t, exc.x)
-    d1, d2 = cs.derivative(), cs.derivative(2)
+    x = [float(v) for v in cs.x]
+    pieces = [tuple(float(v) for v in col) for col in cs.c.T]  # (c3, c2, c1, c0) each
+    lo, hi, last = x[0], x[-1], len(x) - 2
 
     def track(t):
-        tt = np.clip(t - d, exc.t[0], exc.t[-1])
-        inside = (t - d >= exc.t[0]) & (t - d <= exc.t[-1])
-        return cs(tt), np.where(inside, d1(tt), 0.0), np.where(inside, d2(tt), 0.0)
+        u, du, ddu = [], [], []
+        for di in d:
+            tau = t - di
+            inside = lo <= tau <= hi
+            tau = min(max(tau, lo), hi)
+            k = min(max(bisect.bisect_right(x, tau) - 1, 0), last)
+            c3, c2, c1, c0 = pieces[k]
+            h = tau - x[k]
+            u.append(((c3 * h + c2) * h + c1) * h + c0)
+            du.append((3.0 * c3 * h + 2.0 * c2) * h + c1 if inside else 0.0)
+            ddu.append(6.0 * c3 * h + 2.0 * c2 if inside else 0.0)
+        return np.array(u), np.array(du), np.array(ddu)
 
     return track
 

@@ -74,7 +74,8 @@ class Reference:
     def _linear(self, mode):
         """``rhs`` of ``mode`` as the affine map it is, ``y' = A y + B [u; du; ddu] + b``,
         built column by column from `forces` itself (the map is exact: everything in a mode is
-        linear), so that the integrator's many calls cost two products."""
+        linear), stored as ``([A B], b)``, so that the integrator's many calls cost one
+        product."""
         key = tuple(mode)
         if key not in self._maps:
             n2, r = 2 * self.n, self.Beta.shape[1]
@@ -93,13 +94,13 @@ class Reference:
             A = np.column_stack([at(e, w0) - b for e in np.eye(n2)])
             B = np.column_stack([at(y0, e) - b for e in np.eye(3 * r)]) if r else \
                 np.zeros((n2, 0))
-            self._maps[key] = (A, B, b)
+            self._maps[key] = (np.hstack([A, B]), b)
         return self._maps[key]
 
     def rhs(self, t, y, mode):
-        A, B, b = self._linear(mode)
+        AB, b = self._linear(mode)
         u, du, ddu = self.track(t)
-        return A @ y + B @ np.concatenate([u, du, ddu]) + b
+        return AB @ np.concatenate((y, u, du, ddu)) + b
 
     def event_values(self, t, y, mode):
         """The event functions of ``mode`` at (t, y) and the scale of each (the velocities'

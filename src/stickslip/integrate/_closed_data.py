@@ -32,6 +32,7 @@ import numpy as np
 from numba import njit
 
 from ._linalg import csolve_into, expm, matmul, spectral_bound
+from ._trig import harmonics_at
 
 H_RHO = 0.5  # cell length times the spectral bound: every component turns by <= 0.5 rad
 CHEAP2 = 2e4  # cached propagators costing fewer flops than this are built at once
@@ -308,9 +309,8 @@ def mode_level2(slot, l2, nx, n2, N, dt, J, hc, om, cc):
 
 @njit(cache=True, inline="always")
 def set_harmonics(om, t, s):
-    for k in range(om.size):
-        s[2 * k] = math.sin(om[k] * t)
-        s[2 * k + 1] = math.cos(om[k] * t)
+    """``s = [sin w_k t, cos w_k t]_k`` (`_trig.harmonics_at`: vectorized, to rounding)."""
+    harmonics_at(om, t, s)
 
 
 @njit(cache=True)

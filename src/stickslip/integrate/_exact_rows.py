@@ -34,6 +34,7 @@ def exact_rows(em, ki, ts, ys, modes):
     N = ts.size
     mc = new_mode_cache(n, m, nz, SLOTS)
     F, Acc = mc.F, mc.Acc
+    Ls, Gz = em.Ls, em.Gz  # read out of the tuple once (each read is a reference count)
     z = np.zeros(nz)
     u = np.empty((N, r))
     du = np.empty((N, r))
@@ -72,14 +73,14 @@ def exact_rows(em, ki, ts, ys, modes):
                 # clip the rounding (~1e-13 relative) so that |Ff| <= limit holds exactly
                 lim = 0.0
                 for k in range(nz):
-                    lim += em.Ls[j, k] * z[k]
+                    lim += Ls[j, k] * z[k]
                 lim = max(lim, 0.0)
                 f = min(max(f, -lim), lim)
                 vrel[row, j] = 0.0
             else:
                 g = 0.0
                 for k in range(nz):
-                    g += em.Gz[j, k] * z[k]
+                    g += Gz[j, k] * z[k]
                 vrel[row, j] = g
             Ff[row, j] = f
     return ExactRows(u, du, acc, vrel, Ff, np.zeros((0, 3)))

@@ -15,6 +15,8 @@ import math
 import numpy as np
 from numba import njit
 
+from ._trig import REDUCE_MAX, sincos
+
 
 @njit(cache=True, inline="always")
 def input_eval(om, Om, knots, coef, delays, t, out, off):
@@ -34,8 +36,12 @@ def input_eval_piece(om, Om, knots, coef, delays, t, tp, out, off):
     for i in range(3 * r):
         out[off + i] = 0.0
     for k in range(om.size):
-        sn = math.sin(om[k] * t)
-        cs = math.cos(om[k] * t)
+        x = om[k] * t
+        if abs(x) <= REDUCE_MAX:
+            sn, cs = sincos(x)
+        else:
+            sn = math.sin(x)
+            cs = math.cos(x)
         for i in range(3 * r):
             out[off + i] += Om[i, 2 * k] * sn + Om[i, 2 * k + 1] * cs
     if knots.size > 0:

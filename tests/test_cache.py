@@ -32,3 +32,24 @@ def test_import_with_a_chosen_cache_dir_and_no_home(tmp_path):
     assert p.returncode == 0, p.stderr
     assert p.stdout.strip() == "success"
     assert any((tmp_path / "cache").rglob("*.nbi"))
+
+
+def test_cached_kernels_are_dropped_when_any_kernel_source_changes(tmp_path):
+    """numba checks a cached kernel against its own file only: a change to a file whose
+    functions it inlined must drop the cache too (`drop_stale`)."""
+    from stickslip._cache import drop_stale
+
+    here = tmp_path / "integrate"
+    (here / "__pycache__").mkdir(parents=True)
+    (here / "a.py").write_text("x = 1\n")
+    (here / "b.py").write_text("y = 2\n")
+    cached = [here / "__pycache__" / f"a.f-{i}.py311.{ext}" for i, ext in ((1, "nbi"), (1, "nbc"))]
+    for f in cached:
+        f.write_bytes(b"kernel")
+    assert drop_stale(str(tmp_path)) == 2  # no stamp yet: they may be stale, dropped
+    for f in cached:
+        f.write_bytes(b"kernel")
+    assert drop_stale(str(tmp_path)) == 0 and all(f.exists() for f in cached)  # unchanged
+    (here / "b.py").write_text("y = 3\n")  # another file than the kernel's own
+    assert drop_stale(str(tmp_path)) == 2 and not any(f.exists() for f in cached)
+    assert drop_stale(str(tmp_path / "missing")) == 0  # no sources there: nothing to do

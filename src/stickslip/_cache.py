@@ -5,13 +5,22 @@ under the user's home; on a read-only install with no writable home its cache lo
 import. Before numba is imported, `configure` points ``NUMBA_CACHE_DIR`` at a writable
 per-user directory under the system's temporary directory when the package's own directory is
 not writable (unless the user set ``NUMBA_CACHE_DIR``), with a one-line note.
+
+numba checks a cached kernel against its own source file only, not against the files whose
+functions it inlined: after a ``git checkout`` that changes ``_closed_data.py`` alone, the
+event loop in ``_exact_loop.py`` would load stale code (or fail to find a module). So
+`drop_stale` keeps a hash of all the kernels' sources beside the in-tree cache and deletes the
+cached kernels when it changes.
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
 import sys
 import tempfile
+
+STAMP = "stickslip-sources.sha256"
 
 
 def cache_dir(package_dir: str, environ=os.environ, writable=None) -> str | None:
@@ -27,9 +36,56 @@ def cache_dir(package_dir: str, environ=os.environ, writable=None) -> str | None
     return os.path.join(tempfile.gettempdir(), f"stickslip-numba-cache-{uid}")
 
 
+def sources_hash(here: str) -> str:
+    """SHA-256 over the names and contents of the kernels' sources (``integrate/*.py``)."""
+    h = hashlib.sha256()
+    for name in sorted(os.listdir(here)):
+        if name.endswith(".py"):
+            h.update(name.encode() + b"\0")
+            with open(os.path.join(here, name), "rb") as fh:
+                h.update(fh.read())
+    return h.hexdigest()
+
+
+def drop_stale(package_dir: str) -> int:
+    """Delete the in-tree cached kernels if the sources changed since they were cached (the
+    module docstring); returns how many files were deleted. Quiet: nothing to report but the
+    recompilation, which is what a changed source means anyway."""
+    here = os.path.join(package_dir, "integrate")
+    pyc = os.path.join(here, "__pycache__")
+    stamp = os.path.join(pyc, STAMP)
+    try:
+        want = sources_hash(here)
+    except OSError:  # no sources to read: nothing to judge
+        return 0
+    try:
+        with open(stamp) as fh:
+            if fh.read().strip() == want:
+                return 0
+    except OSError:
+        pass
+    dropped = 0
+    try:
+        os.makedirs(pyc, exist_ok=True)  # a fresh install: stamp it before the first compile
+        for name in os.listdir(pyc):
+            if name.endswith((".nbi", ".nbc")):
+                os.unlink(os.path.join(pyc, name))
+                dropped += 1
+        tmp = f"{stamp}.{os.getpid()}.part"
+        with open(tmp, "w") as fh:
+            fh.write(want + "\n")
+        os.replace(tmp, stamp)
+    except OSError:  # no cache yet, or another process got there first: numba decides
+        pass
+    return dropped
+
+
 def configure() -> None:
-    d = cache_dir(os.path.dirname(os.path.abspath(__file__)))
+    package_dir = os.path.dirname(os.path.abspath(__file__))
+    d = cache_dir(package_dir)
     if d is None:
+        if not os.environ.get("NUMBA_CACHE_DIR"):
+            drop_stale(package_dir)
         return
     try:
         os.makedirs(d, mode=0o700, exist_ok=True)

@@ -6,8 +6,8 @@ harmonic of the track; on a 200-harmonic track the scalar libm calls were a thir
 pi/2 in three parts (Cody-Waite: the first two parts have 33 significant bits, so their
 products with the quadrant count are exact while it stays below 2**20) and the reduced
 argument, within pi/4, goes through fdlibm's minimax polynomials of sine and cosine. The
-result is within about one rounding of the exact value (absolute, for |w t| <=
-`REDUCE_MAX`; ``tests/test_trig.py`` holds it against numpy). Larger arguments fall back to
+result is within about one rounding of the exact value (absolute, for |w t| <= `REDUCE_MAX`;
+``tests/integrate/test_trig.py`` holds it against numpy). Larger arguments fall back to
 ``math.sin``/``math.cos``.
 """
 

@@ -46,6 +46,9 @@ def track(seed, kind):
     return SampledTrack(ts, h.displacement(ts)), h
 
 
+REF_STEP = 0.05  # the reference's largest step: 1/(2 pi 0.05) = 126 steps in the fastest period
+
+
 def _track_fn(exc, delays):
     """The track each channel sees, from the excitation's own formulas (a spline: scipy's
     coefficients), written out in scalar Python: the reference calls it at every stage of
@@ -115,7 +118,7 @@ def check(seed, n_bodies=2, n_friction=3, pitch=True, damping=True, kinetic_rati
         # the independent reference: scipy DOP853 with terminal events, modes by brute force
         Y, ref_events = Reference.of(sy, _track_fn(exc, sy.input_delays)).solve(
             np.zeros(2 * sy.n_dof), T, ex.t[g],
-            max_step=0.01 / max(sy.omega_max, max(h.omega for h in source.terms)))
+            max_step=REF_STEP / max(sy.omega_max, max(h.omega for h in source.terms)))
         d = float(np.abs(Y[:, :sy.n_dof] - ex.q[g]).max())
         out["vs_reference"] = d
         assert d <= 1e-8, f"exact vs the independent reference: {d:.1e} m"
@@ -147,6 +150,7 @@ def check(seed, n_bodies=2, n_friction=3, pitch=True, damping=True, kinetic_rati
         assert errs[1] <= max(errs[0] * 1.01, 1e-7) and errs[1] < 1e-4, f"karnopp {errs}"
     tz = simulate(sy, exc, Regularized(1e5), t_span=T, rtol=1e-8, atol=1e-10)
     assert np.all(np.isfinite(tz.q)), "tanh: not finite"
-    Nt = sy.normal_force(np.hstack([tz.q, tz.v]), tz.u, tz.du)
+    # (1 for constant normal forces: the product is only needed with a loaded element)
+    Nt = sy.normal_force(np.hstack([tz.q, tz.v]), tz.u, tz.du) if loaded else 1.0
     assert np.all(np.abs(tz.Ff) <= sy.mu_kinetic * Nt * (1 + 1e-9) + 1e-9), "tanh: |Ff| limit"
     return out

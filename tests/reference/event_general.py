@@ -71,12 +71,11 @@ class Reference:
             F[S] = np.linalg.solve(self.G[np.ix_(S, S)], rhs)
         return F, a0, c, vrel
 
-    def _linear(self, mode):
-        """``rhs`` of ``mode`` as the affine map it is, ``y' = A y + B [u; du; ddu] + b``,
-        built column by column from `forces` itself (the map is exact: everything in a mode is
-        linear), stored as ``([A B], b)``, so that the integrator's many calls cost one
-        product."""
-        key = tuple(mode)
+    def _affine(self, what, mode, fn):
+        """``fn(y, [u; du; ddu])`` -- exact and affine in a mode -- as the map it is,
+        ``A y + B [u; du; ddu] + b``, built column by column from ``fn`` itself and stored as
+        ``([A B], b)``, so that the integrator's many calls cost one product."""
+        key = (what, tuple(mode))
         if key not in self._maps:
             n2, r = 2 * self.n, self.Beta.shape[1]
             base = self.track
@@ -84,23 +83,34 @@ class Reference:
             def at(y, w):
                 self.track = lambda t: (w[:r], w[r:2 * r], w[2 * r:])
                 try:
-                    F, a0, _, _ = self.forces(0.0, y, key)
+                    return fn(y)
                 finally:
                     self.track = base
-                return np.concatenate([y[self.n:], a0 - self.Minv @ (self.W @ F)])
 
             y0, w0 = np.zeros(n2), np.zeros(3 * r)
             b = at(y0, w0)
             A = np.column_stack([at(e, w0) - b for e in np.eye(n2)])
             B = np.column_stack([at(y0, e) - b for e in np.eye(3 * r)]) if r else \
-                np.zeros((n2, 0))
+                np.zeros((len(b), 0))
             self._maps[key] = (np.hstack([A, B]), b)
         return self._maps[key]
 
-    def rhs(self, t, y, mode):
-        AB, b = self._linear(mode)
+    def _apply(self, what, mode, fn, t, y):
+        AB, b = self._affine(what, mode, fn)
         u, du, ddu = self.track(t)
         return AB @ np.concatenate((y, u, du, ddu)) + b
+
+    def rhs(self, t, y, mode):
+        """``y'`` in ``mode``."""
+        def f(yy):
+            F, a0, _, _ = self.forces(0.0, yy, mode)
+            return np.concatenate([yy[self.n:], a0 - self.Minv @ (self.W @ F)])
+        return self._apply("rhs", mode, f, t, y)
+
+    def events(self, t, y, mode):
+        """The event functions of ``mode`` (`event_values` without the scales)."""
+        return self._apply("events", mode, lambda yy: self.event_values(0.0, yy, mode)[0],
+                            t, y)
 
     def event_values(self, t, y, mode):
         """The event functions of ``mode`` at (t, y) and the scale of each (the velocities'
@@ -197,7 +207,7 @@ class Reference:
                 key = (tt, yy.tobytes())
                 if key not in memo:
                     memo.clear()
-                    memo[key] = self.event_values(tt, yy, mode)[0]
+                    memo[key] = self.events(tt, yy, mode)
                 return memo[key]
 
             def make(e, t0=t0, defl=zero):

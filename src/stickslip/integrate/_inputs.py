@@ -15,7 +15,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ._trig import REDUCE_MAX, sincos
+from ._trig import sin_cos
 
 
 @njit(cache=True, inline="always")
@@ -36,12 +36,7 @@ def input_eval_piece(om, Om, knots, coef, delays, t, tp, out, off):
     for i in range(3 * r):
         out[off + i] = 0.0
     for k in range(om.size):
-        x = om[k] * t
-        if abs(x) <= REDUCE_MAX:
-            sn, cs = sincos(x)
-        else:
-            sn = math.sin(x)
-            cs = math.cos(x)
+        sn, cs = sin_cos(om[k] * t)
         for i in range(3 * r):
             out[off + i] += Om[i, 2 * k] * sn + Om[i, 2 * k + 1] * cs
     if knots.size > 0:

@@ -52,6 +52,14 @@ def sincos(x):
     return sn, cs
 
 
+@njit(cache=True, inline="always")
+def sin_cos(x):
+    """(sin x, cos x) for any x: `sincos` within its range, libm beyond."""
+    if abs(x) <= REDUCE_MAX:
+        return sincos(x)
+    return math.sin(x), math.cos(x)
+
+
 @njit(cache=True)
 def harmonics_at(om, t, s):
     """``s[2k] = sin(om[k] t)``, ``s[2k + 1] = cos(om[k] t)`` for every harmonic."""

@@ -5,7 +5,7 @@ Each mode is an exact linear system ``x' = At x`` with event functions ``g = Ex 
 (`_closed_data`). Cells: in each cell ``[t_a, t_a + h]`` (h <= 0.5 / rho, rho a bound of the
 spectral radius of At and of the highest harmonic) the state is advanced either by a cached
 ``expm(At h)`` (standard cells, aligned with the output grid, built for a mode once its use pays
-for it) or by the Taylor series of At (`_poly.taylor_vectors`). In every cell each event function
+for it) or by the Taylor series of At (`taylor_vectors`). In every cell each event function
 is either *excluded* -- the cubic Hermite interpolant of its values and slopes at both ends stays
 above the largest error the interpolant can make, ``h^4 M4 / 384`` with M4 a rigorous bound of
 its fourth derivative on the cell -- or its Taylor polynomial (with a rounding bound) is
@@ -22,11 +22,14 @@ import numpy as np
 from numba import njit
 
 from ..codes import MAX_STEPS, STEP_TOO_SMALL, SUCCESS
-from ._closed_data import CHEAP2, JMAX, mode_level2, next_knot, poly_state, set_harmonics
+from ._closed_data import (
+    CHEAP2, JMAX, dense_col, mode_level2, next_knot, poly_state, set_harmonics,
+)
 from ._inputs import SLOPE_ULPS, slope_scale
 from ._modes import EV_ZERO, STICK, gridtime
+from ._trig import sin_cos
 from ._poly import (
-    KMAX, first_root, hermite_min, leading_zeros, pder, pval, settled, taylor_vectors,
+    KMAX, first_root, hermite_min, leading_zeros, pder, pval, settled,
 )
 
 EPS = 2.220446049250313e-16
@@ -40,7 +43,7 @@ CLEAR_ULPS = 6.4e4  # a slope beyond 1e3 times that is clearly nonzero
 #: each harmonic's turn over one output interval (cos, sin)
 ClosedWork = namedtuple("ClosedWork", [
     "x", "xb", "sv", "sb", "srow", "wrow", "X", "Xa", "Pc", "Sc", "stack", "ga", "gb", "da",
-    "db", "gtol", "xbar", "hv", "hd", "hp", "ul", "rc", "rs"])
+    "db", "gtol", "xbar", "hv", "hd", "hp", "ul", "rc", "rs", "acc"])
 
 
 @njit(cache=True)
@@ -50,7 +53,7 @@ def new_closed_work(nx, N, ne, R):
     return ClosedWork(
         z(nx), z(nx), z(nsw), z(nsw), z(nsw), z(nx + nsw), z((KMAX, nx)), z((KMAX, nx)),
         z(KMAX), z(KMAX), z(160), z(ne), z(ne), z(ne), z(ne), z(ne), z(nx), z(N), z(N), z(N),
-        z(R), z(N), z(N))
+        z(R), z(N), z(N), z((nx - 1 - 4 * R) // 2))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -92,18 +95,65 @@ def harmonic_terms(Es, Ea, slot, e, s, om, h, K, P, S, hv, hd, hp):
 
 
 @njit(cache=True, inline="always")
-def abs_taylor(Aa, slot, x, h, Xa, K, nx):
+def layout_term(AdT, slot, X, k, f, n, n2, nx, acc):
+    """``X[k] = f At X[k-1]`` from the layout of At (`_closed_data.ClosedCache`): q' = v, the
+    dense block for v', each channel's generator shifted, the rows of the constant and of the
+    third derivatives zero. The same products in the same order as the dense product, so the
+    same numbers, at a fifth of the cost on a four-channel vehicle; the block is stored
+    transposed, so the rows of v' accumulate side by side (vector operations). Returns the
+    term's largest magnitude."""
+    nrm = 0.0
+    for i in range(n):
+        acc[i] = 0.0
+    for c in range(AdT.shape[1]):
+        xc = X[k - 1, dense_col(c, n2)]
+        for i in range(n):
+            acc[i] += AdT[slot, c, i] * xc
+    for i in range(n):
+        a = X[k - 1, n + i] * f
+        b = acc[i] * f
+        X[k, i] = a
+        X[k, n + i] = b
+        nrm = max(nrm, abs(a), abs(b))
+    X[k, n2] = 0.0
+    for base in range(n2 + 1, nx, 4):
+        for q in range(3):
+            a = X[k - 1, base + q + 1] * f
+            X[k, base + q] = a
+            nrm = max(nrm, abs(a))
+        X[k, base + 3] = 0.0
+    return nrm
+
+
+@njit(cache=True)
+def taylor_vectors(AdT, slot, x0, h, X, n, nx, acc):
+    """``X[k] = (h^k / k!) At^k x0`` (k = 0, 1, ...; `layout_term`) until two consecutive
+    terms fall below 1e-17 of the largest; ``x(t_a + sigma h) = sum_k X[k] sigma^k``. Returns
+    the number of terms. ``X`` is (KMAX, >= nx)."""
+    n2 = 2 * n
+    big = 0.0
+    for i in range(nx):
+        X[0, i] = x0[i]
+        big = max(big, abs(x0[i]))
+    small = 0
+    K = 1
+    for k in range(1, KMAX):
+        nrm = layout_term(AdT, slot, X, k, h / k, n, n2, nx, acc)
+        K = k + 1
+        big, small = settled(nrm, big, small)
+        if small >= 2:
+            break
+    return K
+
+
+@njit(cache=True, inline="always")
+def abs_taylor(AaT, slot, x, h, Xa, K, nx, n, acc):
     """``Xa[k] = (h^k / k!) |At|^k |x0|``: the size of the terms that make each Taylor vector
     (their rounding scale; cancellation inside ``At^k x0`` cannot hide from it)."""
     for i in range(nx):
         Xa[0, i] = abs(x[i])
     for k in range(1, K):
-        f = h / k
-        for i in range(nx):
-            s = 0.0
-            for j in range(nx):
-                s += Aa[slot, i, j] * Xa[k - 1, j]
-            Xa[k, i] = s * f
+        layout_term(AaT, slot, Xa, k, h / k, n, 2 * n, nx, acc)
 
 
 @njit(cache=True, inline="always")
@@ -155,14 +205,14 @@ def cell_root(Ex, Es, Ea, slot, e, X, Xa, K, nx, s, om, h, deflate, P, S, stack,
 
 
 @njit(cache=True)
-def taylor(Ax, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2):
+def taylor(Ax, AdT, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2, acc):
     """Taylor vectors of the closed state over a cell, as many as the fastest harmonic needs
     too (the event functions' harmonic parts are expanded to the same order; the state's
     series may end sooner, e.g. a nilpotent mode: its further vectors are zero)."""
     if taylor_only[slot]:
         K = _taylor_forced(Ax, Br, slot, x, sv, om, h, X, nx, n2)
     else:
-        K = taylor_vectors(Ax[slot], x, h, X, nx)
+        K = taylor_vectors(AdT, slot, x, h, X, n2 // 2, nx, acc)
     wh = wmax[slot] * h
     f = 1.0
     Kh = 1
@@ -411,9 +461,10 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
     x, xb, sv, sb, srow, wrow = w.x, w.xb, w.sv, w.sb, w.srow, w.wrow
     X, Xa, Pc, Sc, stack = w.X, w.Xa, w.Pc, w.Sc, w.stack
     ga, gb, da, db, gtol, xbar = w.ga, w.gb, w.da, w.db, w.gtol, w.xbar
-    hv, hd, hp, ul, rc, rs = w.hv, w.hd, w.hp, w.ul, w.rc, w.rs
+    hv, hd, hp, ul, rc, rs, acc = w.hv, w.hd, w.hp, w.ul, w.rc, w.rs, w.acc
     Ec, Bc, Yr, Ex, Es, Ea, Dr = cc.Ec, cc.Bc, cc.Yr, cc.Ex, cc.Es, cc.Ea, cc.Dr
-    Ax, Aa, Br, Pi, M2h, M4h, Ah = cc.Ax, cc.Aa, cc.Br, cc.Pi, cc.M2h, cc.M4h, cc.Ah
+    Ax, Br, Pi, M2h, M4h, Ah = cc.Ax, cc.Br, cc.Pi, cc.M2h, cc.M4h, cc.Ah
+    AdT, AaT = cc.AdT, cc.AaT
     # the arrays read out of their tuples once, not inside the loops: each such read is an
     # atomic reference-count increment and decrement
     l2of, spent, owner2, used2, J2, hc2 = cc.l2of, cc.spent, cc.owner2, cc.used2, cc.J2, cc.hc2
@@ -445,8 +496,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
         hstd = hc
     if record:
         for k in range(N):
-            rc[k] = math.cos(om[k] * dt_out)
-            rs[k] = math.sin(om[k] * dt_out)
+            rs[k], rc[k] = sin_cos(om[k] * dt_out)
     cost2 = 60.0 * nx * nx * nx + J * n2 * (nx + nsw) * nx
     tknot = next_knot(R, bk, t) if R > 0 else np.inf
     isub = 0  # with nsub > 1: sub-cells done in the current output interval
@@ -537,7 +587,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
                     v += Bc[l2, i, k] * abs(x[k])
                 xbar[i] = v
         else:
-            K = taylor(Ax, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2)
+            K = taylor(Ax, AdT, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2, acc)
             counters[7] += 1
             spent[slot] += K * nx * nx
             for i in range(nx):
@@ -580,9 +630,9 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
         estar = -1
         if need:
             if K == 0:
-                K = taylor(Ax, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2)
+                K = taylor(Ax, AdT, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2, acc)
             counters[8] += 1
-            abs_taylor(Aa, slot, x, h, Xa, K, nx)
+            abs_taylor(AaT, slot, x, h, Xa, K, nx, n2 // 2, acc)
             for e in range(ne):
                 if not fire[e]:
                     continue

@@ -32,7 +32,7 @@ import numpy as np
 from numba import njit
 
 from ._linalg import csolve_into, expm, matmul, spectral_bound
-from ._trig import harmonics_at
+from ._trig import harmonics_at, sin_cos
 
 H_RHO = 0.5  # cell length times the spectral bound: every component turns by <= 0.5 rad
 CHEAP2 = 2e4  # cached propagators costing fewer flops than this are built at once
@@ -45,7 +45,14 @@ RES_RCOND = 1e-7  # a harmonic this close to a mode's natural frequency is reson
 ClosedCache = namedtuple("ClosedCache", [
     "Ax", "Aa", "Pi", "Br", "Ex", "Es", "Ea", "Dr", "M2h", "M4h", "Ah", "rho", "wmax", "hcell",
     "taylor_only",
-    "spent", "l2of", "owner2", "used2", "Ec", "Bc", "Yr", "rotc", "rots", "J2", "hc2"])
+    "spent", "l2of", "owner2", "used2", "Ec", "Bc", "Yr", "rotc", "rots", "J2", "hc2",
+    "AdT", "AaT"])
+
+#: the closed state's layout: ``x = [q, v, 1, P_0, P_1, ...]``, ``P_c`` channel c's polynomial
+#: generator (its value and first three derivatives). Of At's rows only those of v are dense,
+#: and only over the columns ``dense_col(0..)`` (q, v, the constant, and each channel's value
+#: and first two derivatives); `mode_closed` keeps that block transposed (``AdT[slot, c, i] =
+#: At[n + i, dense_col(c)]``, ``AaT`` its magnitudes) for `_closed.layout_term`
 
 
 @njit(cache=True)
@@ -53,6 +60,7 @@ def new_closed_cache(slots, slots2, nx, n2, N, ne, jrows):
     """The caches, uninitialized where every entry is written before it is read (untouched
     memory costs nothing: a run pays only for the slots it fills)."""
     nsw = 2 * N
+    R = (nx - n2 - 1) // 4
     e = np.empty
     return ClosedCache(
         e((slots, nx, nx)), e((slots, nx, nx)), e((slots, n2, nsw)), e((slots, n2, nsw)),
@@ -62,7 +70,17 @@ def new_closed_cache(slots, slots2, nx, n2, N, ne, jrows):
         np.full(slots, -1, np.int64), np.full(slots2, -1, np.int64), np.zeros(slots2, np.int64),
         e((slots2, nx, nx)), e((slots2, nx, nx)),
         e((slots2, jrows, nx + 2 * N, n2)), e((slots2, N)),
-        e((slots2, N)), np.zeros(slots2, np.int64), np.zeros(slots2))
+        e((slots2, N)), np.zeros(slots2, np.int64), np.zeros(slots2),
+        e((slots, n2 + 1 + 3 * R, n2 // 2)), e((slots, n2 + 1 + 3 * R, n2 // 2)))
+
+
+@njit(cache=True, inline="always")
+def dense_col(c, n2):
+    """The state column of the c-th column of the dense block (`ClosedCache`)."""
+    if c <= n2:
+        return c
+    c -= n2 + 1
+    return n2 + 1 + 4 * (c // 3) + c % 3
 
 
 @njit(cache=True, inline="always")
@@ -115,6 +133,11 @@ def mode_closed(slot, em, ci, mc, cc, t_span):
     for i in range(nx):
         for k in range(nx):
             cc.Aa[slot, i, k] = abs(Ax[slot, i, k])
+    for c in range(n2 + 1 + 3 * R):
+        col = dense_col(c, n2)
+        for i in range(n):
+            cc.AdT[slot, c, i] = Ax[slot, n + i, col]
+            cc.AaT[slot, c, i] = abs(Ax[slot, n + i, col])
     # particular solutions of the harmonics: P = [p, i w p], (-w^2 I - i w Av - Aq) p = b
     D = np.empty((n, n), np.complex128)
     p = np.empty(n, np.complex128)
@@ -276,8 +299,9 @@ def mode_level2(slot, l2, nx, n2, N, dt, J, hc, om, cc):
         for k in range(nx):
             Bc[l2, i, k] = B[i, k]
     for k in range(N):
-        cc.rotc[l2, k] = math.cos(om[k] * hc)
-        cc.rots[l2, k] = math.sin(om[k] * hc)
+        s, c = sin_cos(om[k] * hc)
+        cc.rotc[l2, k] = c
+        cc.rots[l2, k] = s
     if J <= 1:
         E = expm(A * hc)
         for i in range(nx):
@@ -292,8 +316,7 @@ def mode_level2(slot, l2, nx, n2, N, dt, J, hc, om, cc):
             for k in range(nx):
                 Yr[l2, j - 1, k, i] = Y[i, k]
         for k in range(N):
-            c = math.cos(om[k] * j * dt)
-            s = math.sin(om[k] * j * dt)
+            s, c = sin_cos(om[k] * j * dt)
             for i in range(n2):
                 a = Pi[slot, i, 2 * k]
                 b = Pi[slot, i, 2 * k + 1]

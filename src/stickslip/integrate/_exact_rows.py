@@ -139,6 +139,7 @@ def exact_works(em, ki, ci, ts, ys, modes, t_span, gl_x, gl_w):
     z = np.zeros(nz)
     x = np.zeros(nx)
     X = np.zeros((KMAX, nx))
+    acc = np.zeros(n)
     sv = np.zeros(nsw)
     sn = np.zeros(nsw)
     yq = np.zeros(n2)
@@ -172,8 +173,8 @@ def exact_works(em, ki, ci, ts, ys, modes, t_span, gl_x, gl_w):
             if R > 0:
                 te = min(te, CD.next_knot(ci.R, ci.bk, t))
             h = te - t
-            K = CL.taylor(cc.Ax, cc.Br, cc.taylor_only, cc.wmax, slot, x, sv, ci.om, h, X, nx,
-                          n2)
+            K = CL.taylor(cc.Ax, cc.AdT, cc.Br, cc.taylor_only, cc.wmax, slot, x, sv, ci.om, h,
+                          X, nx, n2, acc)
             for q in range(gl_x.size):
                 sq = 0.5 * (gl_x[q] + 1.0)
                 tq = t + sq * h

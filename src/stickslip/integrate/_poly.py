@@ -30,34 +30,6 @@ def settled(nrm, big, small):
     return big, small + 1 if nrm <= 1e-17 * big else 0
 
 
-@njit(cache=True)
-def taylor_vectors(A, x0, h, X, nx):
-    """``X[k] = (h^k / k!) A^k x0`` (k = 0, 1, ...) until two consecutive terms fall below
-    1e-17 of the largest; ``x(t_a + sigma h) = sum_k X[k] sigma^k``. Returns the number of
-    terms. ``A`` is (nx, nx), ``X`` (KMAX, >= nx)."""
-    big = 0.0
-    for i in range(nx):
-        X[0, i] = x0[i]
-        big = max(big, abs(x0[i]))
-    small = 0
-    K = 1
-    for k in range(1, KMAX):
-        f = h / k
-        nrm = 0.0
-        for i in range(nx):
-            s = 0.0
-            for j in range(nx):
-                s += A[i, j] * X[k - 1, j]
-            s *= f
-            X[k, i] = s
-            nrm = max(nrm, abs(s))
-        K = k + 1
-        big, small = settled(nrm, big, small)
-        if small >= 2:
-            break
-    return K
-
-
 @njit(cache=True, inline="always")
 def pval(c, off, K, s):
     """``sum_{k < K} c[off + k] s^k``."""

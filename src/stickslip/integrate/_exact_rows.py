@@ -17,7 +17,7 @@ from numba import njit
 from . import _closed as CL
 from . import _closed_data as CD
 from ._poly import KMAX
-from ._modes import STICK, build_mode, fill_z, find_slot, new_mode_cache
+from ._modes import STICK, build_mode, fill_z_row, find_slot, new_mode_cache, slip_columns
 from .contracts import ExactRows
 
 SLOTS = 32
@@ -34,7 +34,9 @@ def exact_rows(em, ki, ts, ys, modes):
     N = ts.size
     mc = new_mode_cache(n, m, nz, SLOTS)
     F, Acc = mc.F, mc.Acc
-    Ls, Gz = em.Ls, em.Gz  # read out of the tuple once (each read is a reference count)
+    # the arrays read out of their tuples once (`fill_z_row`)
+    Ls, Gz, vd = em.Ls, em.Gz, em.vd
+    om, Om, knots, coef, delays = ki.om, ki.Om, ki.knots, ki.coef, ki.delays
     z = np.zeros(nz)
     u = np.empty((N, r))
     du = np.empty((N, r))
@@ -49,7 +51,9 @@ def exact_rows(em, ki, ts, ys, modes):
         for j in range(m):
             mode[j] = modes[row, j]
             same = same and mode[j] == prev[j]
-        fill_z(ts[row], ys[row], n2, ki, z, em, mode)
+        fill_z_row(ts, ys, row, n2, om, Om, knots, coef, delays, z)
+        if vd != 0:
+            slip_columns(em, z, mode)
         if not same:  # modes hold over many rows: look the mode up only when it changes
             slot, found = find_slot(mode, m, mc)
             if not found:
@@ -86,9 +90,10 @@ def exact_rows(em, ki, ts, ys, modes):
     return ExactRows(u, du, acc, vrel, Ff, np.zeros((0, 3)))
 
 
-@njit(cache=True)
-def _powers(em, z, slot, F, mode, out):
-    m = em.m
+@njit(cache=True, inline="always")
+def _powers(m, Vf, Gz, Tf, Tv, Dv, cd, z, slot, F, mode, out):
+    """The powers at z: track input, friction, viscous (`exact_works`; ``Vf`` ... ``cd``:
+    the `ExactModel`'s arrays)."""
     nz = z.size
     p_in = 0.0
     p_fr = 0.0
@@ -98,24 +103,24 @@ def _powers(em, z, slot, F, mode, out):
         g = 0.0
         for k in range(nz):
             f += F[slot, j, k] * z[k]
-            vt += em.Vf[j, k] * z[k]
-            g += em.Gz[j, k] * z[k]
+            vt += Vf[j, k] * z[k]
+            g += Gz[j, k] * z[k]
         p_in += f * vt
         if mode[j] != STICK:
             p_fr += f * g
-    for e in range(em.Tf.shape[0]):
+    for e in range(Tf.shape[0]):
         a = 0.0
         b = 0.0
         for k in range(nz):
-            a += em.Tf[e, k] * z[k]
-            b += em.Tv[e, k] * z[k]
+            a += Tf[e, k] * z[k]
+            b += Tv[e, k] * z[k]
         p_in += a * b
     p_vi = 0.0
-    for d in range(em.Dv.shape[0]):
+    for d in range(Dv.shape[0]):
         a = 0.0
         for k in range(nz):
-            a += em.Dv[d, k] * z[k]
-        p_vi += em.cd[d] * a * a
+            a += Dv[d, k] * z[k]
+        p_vi += cd[d] * a * a
     out[0] = p_in
     out[1] = p_fr
     out[2] = p_vi
@@ -142,9 +147,17 @@ def exact_works(em, ki, ci, ts, ys, modes, t_span, gl_x, gl_w):
     acc = np.zeros(n)
     sv = np.zeros(nsw)
     sn = np.zeros(nsw)
-    yq = np.zeros(n2)
+    yq = np.zeros((1, n2))
+    tq_ = np.zeros(1)
     pw = np.zeros(3)
     mode = np.zeros(max(m, 1), np.int8)
+    # the arrays read out of their tuples once (`fill_z_row`)
+    om, Om, knots, coef, delays = ki.om, ki.Om, ki.knots, ki.coef, ki.delays
+    bk, ccoef = ci.bk, ci.coef
+    F, vd = mc.F, em.vd
+    Vf, Gz, Tf, Tv, Dv, cd = em.Vf, em.Gz, em.Tf, em.Tv, em.Dv, em.cd
+    Ax, AdT, Br, taylor_only, wmax, Pi, hcell = (cc.Ax, cc.AdT, cc.Br, cc.taylor_only, cc.wmax,
+                                                 cc.Pi, cc.hcell)
     for row in range(N - 1):
         for c_ in range(3):
             works[row + 1, c_] = works[row, c_]
@@ -159,42 +172,44 @@ def exact_works(em, ki, ci, ts, ys, modes, t_span, gl_x, gl_w):
             build_mode(mode, em, slot, mc)
             CD.mode_closed(slot, em, ci, mc, cc, t_span)
         # the closed state at the row
-        CD.set_harmonics(ci.om, ta, sv)
+        CD.set_harmonics(om, ta, sv)
         for i in range(n2):
             s = ys[row, i]
             for k in range(nsw):
-                s -= cc.Pi[slot, i, k] * sv[k]
+                s -= Pi[slot, i, k] * sv[k]
             x[i] = s
         x[n2] = 1.0
-        CD.poly_state(ci.R, ci.bk, ci.coef, ta, x, n2, False)
+        CD.poly_state(R, bk, ccoef, ta, x, n2, False)
         t = ta
         while t < tb:
-            te = min(tb, t + cc.hcell[slot])
+            te = min(tb, t + hcell[slot])
             if R > 0:
-                te = min(te, CD.next_knot(ci.R, ci.bk, t))
+                te = min(te, CD.next_knot(R, bk, t))
             h = te - t
-            K = CL.taylor(cc.Ax, cc.AdT, cc.Br, cc.taylor_only, cc.wmax, slot, x, sv, ci.om, h,
-                          X, nx, n2, acc)
+            K = CL.taylor(Ax, AdT, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2, acc)
             for q in range(gl_x.size):
                 sq = 0.5 * (gl_x[q] + 1.0)
                 tq = t + sq * h
-                CD.set_harmonics(ci.om, tq, sn)
+                CD.set_harmonics(om, tq, sn)
                 for i in range(n2):
                     v = CL.pval_col(X, K, i, sq)
                     for k in range(nsw):
-                        v += cc.Pi[slot, i, k] * sn[k]
-                    yq[i] = v
-                fill_z(tq, yq, n2, ki, z, em, mode)
-                _powers(em, z, slot, mc.F, mode, pw)
+                        v += Pi[slot, i, k] * sn[k]
+                    yq[0, i] = v
+                tq_[0] = tq
+                fill_z_row(tq_, yq, 0, n2, om, Om, knots, coef, delays, z)
+                if vd != 0:
+                    slip_columns(em, z, mode)
+                _powers(m, Vf, Gz, Tf, Tv, Dv, cd, z, slot, F, mode, pw)
                 for c_ in range(3):
                     works[row + 1, c_] += 0.5 * h * gl_w[q] * pw[c_]
             # on to the next piece: the state at its start (the generator exact at knots)
             for i in range(nx):
                 x[i] = CL.pval_col(X, K, i, 1.0)
             t = te
-            CD.set_harmonics(ci.om, t, sv)
+            CD.set_harmonics(om, t, sv)
             if R > 0:
-                CD.poly_state(ci.R, ci.bk, ci.coef, t, x, n2, False)
+                CD.poly_state(R, bk, ccoef, t, x, n2, False)
     return works
 
 
@@ -214,14 +229,19 @@ def row_works(em, ki, ts, ys, modes):
     prev = np.zeros(3)
     works = np.zeros((N, 3))
     mode = np.zeros(max(m, 1), np.int8)
+    om, Om, knots, coef, delays = ki.om, ki.Om, ki.knots, ki.coef, ki.delays
+    F, vd = mc.F, em.vd
+    Vf, Gz, Tf, Tv, Dv, cd = em.Vf, em.Gz, em.Tf, em.Tv, em.Dv, em.cd
     for row in range(N):
         for j in range(m):
             mode[j] = modes[row, j]
         slot, found = find_slot(mode, m, mc)
         if not found:
             build_mode(mode, em, slot, mc)
-        fill_z(ts[row], ys[row], n2, ki, z, em, mode)
-        _powers(em, z, slot, mc.F, mode, pw)
+        fill_z_row(ts, ys, row, n2, om, Om, knots, coef, delays, z)
+        if vd != 0:
+            slip_columns(em, z, mode)
+        _powers(m, Vf, Gz, Tf, Tv, Dv, cd, z, slot, F, mode, pw)
         if row > 0:
             h = ts[row] - ts[row - 1]
             for c_ in range(3):

@@ -96,6 +96,17 @@ def new_mode_cache(n, m, nz, slots):
 
 
 @njit(cache=True, inline="always")
+def fill_z_row(ts, ys, row, n2, om, Om, knots, coef, delays, z):
+    """`fill_z` at row ``row`` of a run's rows, without the slip columns, the input's arrays
+    passed in: a loop over rows reads them out of their tuple once (each read is an atomic
+    reference count: inside the loop they were three quarters of the time)."""
+    for i in range(n2):
+        z[i] = ys[row, i]
+    input_eval(om, Om, knots, coef, delays, ts[row], z, n2)
+    z[z.size - 1] = 1.0
+
+
+@njit(cache=True, inline="always")
 def fill_z(t, y, n2, ki, z, em, mode):
     """``z = [y, u, u', u'', (E), 1]`` at time t in ``mode`` (E: `slip_columns`)."""
     for i in range(n2):

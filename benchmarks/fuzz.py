@@ -11,10 +11,11 @@ summary (also when stopped with Ctrl-C); every failure with its parameters, so t
 be replayed: ``check(**parameters)`` from ``tests/property_checks.py``.
 
 The draws are a fixed sequence for a seed, so a long run can be done in parts: ``--start K``
-runs draws K..n-1 (a run stopped after K structures continues there). About 2.6 CPU-seconds a
-structure on a shared 2-core machine (four fifths in the Python/scipy reference, which steps
-DOP853 at 1/100 of the fastest period so as not to step over an event): 10⁴ take about 7
-CPU-hours, 3.6 hours with ``--jobs 2``; run it in parts with ``--start``.
+runs draws K..n-1 (a run stopped after K structures continues there). About 1 CPU-second a
+structure on a 2-core machine once each worker has compiled its kernels (the first hundred
+draws compile them: minutes); most of it in the Python/scipy reference, which steps DOP853 at
+most 1/126 of the fastest period so as not to step over an event. 10⁴ take about 1.5 hours
+with ``--jobs 2`` on two free cores; run it in parts with ``--start``.
 """
 
 from __future__ import annotations

@@ -23,7 +23,7 @@ from numba import njit
 
 from ..codes import MAX_STEPS, STEP_TOO_SMALL, SUCCESS
 from ._closed_data import (
-    CHEAP2, JMAX, dense_col, mode_level2, next_knot, poly_state, set_harmonics,
+    CHEAP2, JMAX, knot_search, mode_level2, next_knot, poly_state, set_harmonics,
 )
 from ._inputs import SLOPE_ULPS, slope_scale
 from ._modes import EV_ZERO, STICK, gridtime
@@ -105,10 +105,17 @@ def layout_term(AdT, slot, X, k, f, n, n2, nx, acc):
     nrm = 0.0
     for i in range(n):
         acc[i] = 0.0
-    for c in range(AdT.shape[1]):
-        xc = X[k - 1, dense_col(c, n2)]
+    for c in range(n2 + 1):  # the columns of `_closed_data.dense_col`, in its order
+        xc = X[k - 1, c]
         for i in range(n):
             acc[i] += AdT[slot, c, i] * xc
+    c = n2 + 1
+    for base in range(n2 + 1, nx, 4):
+        for q in range(3):
+            xc = X[k - 1, base + q]
+            for i in range(n):
+                acc[i] += AdT[slot, c, i] * xc
+            c += 1
     for i in range(n):
         a = X[k - 1, n + i] * f
         b = acc[i] * f
@@ -204,7 +211,7 @@ def cell_root(Ex, Es, Ea, slot, e, X, Xa, K, nx, s, om, h, deflate, P, S, stack,
         first_root(P, d, K - d, 0.0, stack)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def taylor(Ax, AdT, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2, acc):
     """Taylor vectors of the closed state over a cell, as many as the fastest harmonic needs
     too (the event functions' harmonic parts are expanded to the same order; the state's
@@ -422,27 +429,28 @@ def mechanical(x, sv, Pi, slot, n2, y):
 
 
 @njit(cache=True)
-def torn_at_knot(em, ci, t, mode, ul, x, n2, torn):
+def torn_at_knot(Gz, m, r, bk, coef, t, mode, ul, x, n2, torn):
     """Mark the stuck elements an input's velocity jump at the knot t tears loose: their
     relative velocity jumps by ``Beta_j (u'+ - u'-)`` (the bodies' velocities are continuous),
     beyond the rounding of the two slopes (`_inputs.slope_scale`; ``ul``: each channel's
-    slope before the knot, ``x``: the closed state after it). True if there is one."""
-    r = em.r
-    R = ci.R
+    slope before the knot, ``x``: the closed state after it). True if there is one. (``Gz``,
+    ``m``, ``r``: the `ExactModel`'s; ``bk``, ``coef``: the `ClosedInput`'s -- arrays, not their
+    tuples: this runs at every knot.)"""
+    R = bk.shape[0]
     anyt = False
-    for j in range(em.m):
+    for j in range(m):
         if mode[j] != STICK:
             continue
         jmp = 0.0
         sc = 0.0
         for c in range(R):
-            b = em.Gz[j, n2 + r + c]
+            b = Gz[j, n2 + r + c]
             if b == 0.0:
                 continue
-            kk = np.searchsorted(ci.bk[c], t, side="left") - 1
+            kk = knot_search(bk, c, t, False) - 1
             terms = abs(ul[c])
-            if 0 <= kk < ci.bk.shape[1] - 1:
-                terms = slope_scale(ci.coef, kk + 1, t - ci.bk[c, kk])
+            if 0 <= kk < bk.shape[1] - 1:
+                terms = slope_scale(coef, kk + 1, t - bk[c, kk])
             ur = x[n2 + 1 + 4 * c + 1]
             jmp += b * (ur - ul[c])
             sc += abs(b) * (terms + abs(ur))
@@ -469,7 +477,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
     # atomic reference-count increment and decrement
     l2of, spent, owner2, used2, J2, hc2 = cc.l2of, cc.spent, cc.owner2, cc.used2, cc.J2, cc.hc2
     rotc, rots, taylor_only, wmax, hcell = cc.rotc, cc.rots, cc.taylor_only, cc.wmax, cc.hcell
-    bk, coef = ci.bk, ci.coef
+    bk, coef, Gz = ci.bk, ci.coef, em.Gz
     m = em.m
     n2 = 2 * em.n
     N = ci.om.size
@@ -771,6 +779,6 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
                     torn[einfo[slot, e, 0]] = True
                     fire[e] = False
                 jump = jump or fire[e] or torn[einfo[slot, e, 0]]
-            if torn_at_knot(em, ci, t, mode, ul, x, n2, torn) or jump:
+            if torn_at_knot(Gz, m, em.r, bk, coef, t, mode, ul, x, n2, torn) or jump:
                 counters[0] = n_cells
                 return SUCCESS, t, nrow, kg, True

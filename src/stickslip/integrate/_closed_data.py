@@ -336,17 +336,29 @@ def set_harmonics(om, t, s):
     harmonics_at(om, t, s)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
+def knot_search(bk, c, t, right):
+    """``np.searchsorted(bk[c], t, side="right" if right else "left")``, on the row in place
+    (a row view is a reference count; this runs at every cell of a sampled track)."""
+    lo = 0
+    hi = bk.shape[1]
+    while lo < hi:
+        mid = (lo + hi) >> 1
+        if bk[c, mid] < t or (right and bk[c, mid] == t):
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
+
+
+@njit(cache=True, inline="always")
 def poly_state(R, bk, coef, t, x, n2, left):
     """The generator ``p_c`` (value and three derivatives) of each channel's polynomial part
     at t, exact from the piece's coefficients, into ``x``; at a knot the piece that starts
     there (or, with ``left``, the one that ends there)."""
     for c in range(R):
         nk = bk.shape[1]
-        if left:
-            kk = np.searchsorted(bk[c], t, side="left") - 1
-        else:
-            kk = np.searchsorted(bk[c], t, side="right") - 1
+        kk = knot_search(bk, c, t, not left) - 1
         if kk < 0:
             row = 0
             d = 0.0
@@ -367,12 +379,12 @@ def poly_state(R, bk, coef, t, x, n2, left):
         x[base + 3] = 6.0 * a3
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def next_knot(R, bk, t):
     """The first knot time (over all channels, delays included) strictly after ``t``."""
     best = np.inf
     for c in range(R):
-        kk = np.searchsorted(bk[c], t, side="right")
+        kk = knot_search(bk, c, t, True)
         if kk < bk.shape[1]:
             best = min(best, bk[c, kk])
     return best

@@ -46,17 +46,22 @@ def _draw(rng) -> dict:
                 loaded=bool(rng.integers(0, 2)), kind=str(rng.choice(["harmonic", "spline"])))
 
 
-def _run(kw) -> tuple[dict, str, object]:
-    """One draw: ``(kw, outcome, measured or message)``."""
+def _run(item) -> tuple[int, dict, str, object]:
+    """Draw ``i`` of parameters ``kw``: ``(i, kw, outcome, measured or message)``."""
+    i, kw = item
+    return (i, kw) + _check(kw)
+
+
+def _check(kw) -> tuple[str, object]:
     try:
-        return kw, "passed", check(**kw)
+        return "passed", check(**kw)
     except SolverError as exc:  # a run that stopped (e.g. chattering): a failure
         status = exc.result.stats.status if exc.result else "?"
-        return kw, f"FAILED SolverError ({status})", f"SolverError: {str(exc)[:200]}"
+        return f"FAILED SolverError ({status})", f"SolverError: {str(exc)[:200]}"
     except RuntimeError as exc:  # the builder found no valid structure for the draw
-        return kw, f"skipped: {exc}", None
+        return f"skipped: {exc}", None
     except Exception as exc:  # noqa: BLE001  (a failure: record it and go on)
-        return kw, f"FAILED {type(exc).__name__}", f"{type(exc).__name__}: {str(exc)[:160]}"
+        return f"FAILED {type(exc).__name__}", f"{type(exc).__name__}: {str(exc)[:160]}"
 
 
 def _ignore_sigint() -> None:
@@ -77,7 +82,9 @@ def main() -> None:
     # without job control starts with SIGINT ignored
     signal.signal(signal.SIGINT, signal.default_int_handler)
     rng = np.random.default_rng(args.seed)
-    draws = [_draw(rng) for _ in range(args.n)][args.start:]  # the same for any --jobs
+    draws = [_draw(rng) for _ in range(args.n)]  # the same sequence for any --jobs
+    items = list(enumerate(draws))[args.start:]
+    ran = set()
     tally = collections.Counter()
     worst = collections.defaultdict(float)
     failures = []
@@ -85,17 +92,18 @@ def main() -> None:
     done = 0
     pool = multiprocessing.get_context("fork").Pool(args.jobs, initializer=_ignore_sigint) \
         if args.jobs > 1 else None
-    results = pool.imap_unordered(_run, draws, chunksize=4) if pool else map(_run, draws)
+    results = pool.imap_unordered(_run, items, chunksize=4) if pool else map(_run, items)
     try:
-        for kw, outcome, value in results:
+        for i, kw, outcome, value in results:
             done += 1
+            ran.add(i)
             tally[outcome] += 1
             if outcome == "passed":
                 for k, v in value.items():
                     if isinstance(v, float):
                         worst[k] = max(worst[k], v)
                     elif isinstance(v, str):
-                        tally[f"cross-check {v}"] += 1
+                        tally[f"cross-check {k} {v.split(' (')[0]}"] += 1
                         print(f"note: {k} {v} for {kw}", file=sys.stderr, flush=True)
             elif outcome.startswith("FAILED"):
                 failures.append((kw, value))
@@ -108,8 +116,12 @@ def main() -> None:
     finally:
         if pool:
             pool.terminate()
-    print(f"## fuzz: {done} structures, draws {args.start}..{args.start + done - 1} of "
-          f"{args.n} (seed {args.seed}), in {time.perf_counter() - tic:.0f} s")
+    # the workers finish out of order: the first draw not run is where to resume
+    first = next((i for i in range(args.start, args.n) if i not in ran), args.n)
+    beyond = sum(1 for i in ran if i > first)
+    print(f"## fuzz: {done} structures of draws {args.start}..{args.n - 1} (seed {args.seed}), "
+          f"in {time.perf_counter() - tic:.0f} s: all of {args.start}..{first - 1}"
+          + (f" and {beyond} beyond; resume with --start {first}" if first < args.n else ""))
     for k, v in sorted(tally.items()):
         print(f"- {k}: {v}")
     for k, v in sorted(worst.items()):

@@ -37,6 +37,11 @@ FOUND = [
     # crossed the discontinuity every step, 10^7 steps for 0.7 s at eta = 1e-4 (now 12 345)
     dict(seed=6010909, n_bodies=1, n_friction=1, pitch=False, damping=True,
          kinetic_ratio=1.0, loaded=True, kind="harmonic"),
+    # an element reversing and sticking again 80 us later (t = 0.7926 s): the reference's
+    # enumeration restarted on its velocity's zero without deciding, 4.5e-4 s in 20 min; it
+    # now gives up (no verdict) and Karnopp's convergence holds Exact to account
+    dict(seed=833399700, n_bodies=3, n_friction=2, pitch=True, damping=False,
+         kinetic_ratio=1.0, loaded=False, kind="spline"),
 ]
 # (the draws whose DOP853 cross-check stopped as false chattering, reported "unavailable",
 # are tests/integrate/test_loaded_friction.py::test_numerical_propagation_sees_a_slip_...)
@@ -45,3 +50,10 @@ FOUND = [
 def test_draws_the_fuzz_found():
     for kw in FOUND:
         check(**kw)
+
+
+def test_an_undecided_reference_gives_no_verdict_and_karnopp_still_judges():
+    out = check(**FOUND[2])
+    assert str(out["vs_reference"]).startswith("unavailable (reference: ")
+    # Karnopp at eta = 1e-6 within 1e-7 m of Exact over the whole run, the re-stick included
+    assert out["karnopp_errors"][1] <= 1e-7

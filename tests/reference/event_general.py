@@ -187,14 +187,21 @@ class Reference:
         return tuple(new)
 
     # -- event to event -----------------------------------------------------------------------
-    def solve(self, y0, t_end, grid, rtol=1e-12, atol=1e-14, max_step=np.inf, max_events=5000):
-        """States on ``grid`` (times in [0, t_end]) and the events ``[(t, element, kind)]``."""
+    def solve(self, y0, t_end, grid, rtol=1e-12, atol=1e-14, max_step=np.inf, max_events=5000,
+              max_idle=200):
+        """States on ``grid`` (times in [0, t_end]) and the events ``[(t, element, kind)]``.
+
+        Raises ``RuntimeError`` after ``max_idle`` restarts in a row that changed no mode: an
+        element whose velocity only touches zero again and again (a stick force at its limit
+        to rounding, where this enumeration cannot decide and the restarts crawl forward
+        instead of reaching t_end)."""
         t, y = 0.0, np.asarray(y0, float).copy()
         mode = self.select(t, y, None, {})
         events = [(t, j, "stick" if mode[j] == 0 else "slip") for j in range(self.m)
                   if mode[j] == 0]
         out = np.full((len(grid), 2 * self.n), np.nan)
         grid = np.asarray(grid, float)
+        idle = 0
         while t < t_end:
             g0, sc0 = self.event_values(t, y, mode)
             zero = np.abs(g0) <= 1e-10 * sc0
@@ -248,6 +255,10 @@ class Reference:
                         fired[j] = "down"
                     e += 2
             new = self.select(t1, y, mode, fired)
+            idle = idle + 1 if tuple(new) == tuple(mode) else 0
+            if idle > max_idle:
+                raise RuntimeError(f"reference: {idle} restarts without a mode change by "
+                                   f"t = {t1:.9g} s (an element at its limit to rounding)")
             for j in range(self.m):
                 if new[j] != mode[j]:
                     events.append((t1, j, "stick" if new[j] == 0 else "slip"))

@@ -98,10 +98,10 @@ def harmonic_terms(Es, Ea, slot, e, s, om, h, K, P, S, hv, hd, hp):
 def layout_term(AdT, slot, X, k, f, n, n2, nx, acc):
     """``X[k] = f At X[k-1]`` from the layout of At (`_closed_data.ClosedCache`): q' = v, the
     dense block for v', each channel's generator shifted, the rows of the constant and of the
-    third derivatives zero. The same products in the same order as the dense product, so the
-    same numbers, at a fifth of the cost on a four-channel vehicle; the block is stored
-    transposed, so the rows of v' accumulate side by side (vector operations). Returns the
-    term's largest magnitude."""
+    third derivatives zero. The same nonzero products in the same order as the dense product,
+    so the same numbers, from a sixth of the products on a four-channel vehicle (150 of 841);
+    the block is stored transposed, so the rows of v' accumulate side by side (vector
+    operations). Returns the term's largest magnitude."""
     nrm = 0.0
     for i in range(n):
         acc[i] = 0.0

@@ -38,8 +38,8 @@ FOUND = [
     dict(seed=6010909, n_bodies=1, n_friction=1, pitch=False, damping=True,
          kinetic_ratio=1.0, loaded=True, kind="harmonic"),
     # an element reversing and sticking again 80 us later (t = 0.7926 s): the reference's
-    # enumeration restarted on its velocity's zero without deciding, 4.5e-4 s in 20 min; it
-    # now gives up (no verdict) and Karnopp's convergence holds Exact to account
+    # enumeration restarted on its velocity's zero at the reversal without deciding, for 25
+    # minutes; it now gives up (no verdict) and Karnopp's convergence holds Exact to account
     dict(seed=833399700, n_bodies=3, n_friction=2, pitch=True, damping=False,
          kinetic_ratio=1.0, loaded=False, kind="spline"),
 ]

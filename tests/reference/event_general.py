@@ -193,8 +193,7 @@ class Reference:
 
         Raises ``RuntimeError`` after ``max_idle`` restarts in a row that changed no mode: an
         element whose velocity only touches zero again and again (a stick force at its limit
-        to rounding, where this enumeration cannot decide and the restarts crawl forward
-        instead of reaching t_end)."""
+        to rounding, where this enumeration cannot decide and restarts without end)."""
         t, y = 0.0, np.asarray(y0, float).copy()
         mode = self.select(t, y, None, {})
         events = [(t, j, "stick" if mode[j] == 0 else "slip") for j in range(self.m)

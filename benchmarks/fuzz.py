@@ -119,8 +119,9 @@ def main() -> None:
     # the workers finish out of order: the first draw not run is where to resume
     first = next((i for i in range(args.start, args.n) if i not in ran), args.n)
     beyond = sum(1 for i in ran if i > first)
+    span = f"all of {args.start}..{first - 1}" if first > args.start else "not yet the first"
     print(f"## fuzz: {done} structures of draws {args.start}..{args.n - 1} (seed {args.seed}), "
-          f"in {time.perf_counter() - tic:.0f} s: all of {args.start}..{first - 1}"
+          f"in {time.perf_counter() - tic:.0f} s: {span}"
           + (f" and {beyond} beyond; resume with --start {first}" if first < args.n else ""))
     for k, v in sorted(tally.items()):
         print(f"- {k}: {v}")

@@ -95,17 +95,18 @@ def harmonic_terms(Es, Ea, slot, e, s, om, h, K, P, S, hv, hd, hp):
 
 
 @njit(cache=True, inline="always")
-def layout_term(AdT, slot, X, k, f, n, n2, nx, acc):
+def layout_term(AdT, slot, X, k, f, n, n2, nx, acc, Br, forced, sv, om, h):
     """``X[k] = f At X[k-1]`` from the layout of At (`_closed_data.ClosedCache`): q' = v, the
     dense block for v', each channel's generator shifted, the rows of the constant and of the
     third derivatives zero. The same nonzero products in the same order as the dense product,
     so the same numbers, from a sixth of the products on a four-channel vehicle (150 of 841);
     the block is stored transposed, so the rows of v' accumulate side by side (vector
-    operations). Returns the term's largest magnitude."""
+    operations). With ``forced`` (a resonant harmonic) the forcing ``Br s(t)`` enters v' with
+    the harmonics' exact derivatives. Returns the term's largest magnitude."""
     nrm = 0.0
     for i in range(n):
         acc[i] = 0.0
-    for c in range(n2 + 1):  # the columns of `_closed_data.dense_col`, in its order
+    for c in range(n2 + 1):  # the dense columns in `_closed_data.mode_closed`'s order
         xc = X[k - 1, c]
         for i in range(n):
             acc[i] += AdT[slot, c, i] * xc
@@ -116,6 +117,24 @@ def layout_term(AdT, slot, X, k, f, n, n2, nx, acc):
             for i in range(n):
                 acc[i] += AdT[slot, c, i] * xc
             c += 1
+    if forced:
+        # (k-1)-th Taylor coefficient of s(t) in the cell fraction: rotated by k-1 quarter
+        # turns, times (w h)^(k-1) / (k-1)!
+        r4 = (k - 1) % 4
+        for q in range(om.size):
+            sn = sv[2 * q]
+            cs = sv[2 * q + 1]
+            wh = om[q] * h
+            fac = 1.0
+            for jj in range(k - 1):
+                fac *= wh / (jj + 1)
+            ds = sn if r4 == 0 else (cs if r4 == 1 else (-sn if r4 == 2 else -cs))
+            dc = cs if r4 == 0 else (-sn if r4 == 1 else (-cs if r4 == 2 else sn))
+            for i in range(n):
+                a = Br[slot, n + i, 2 * q]
+                b = Br[slot, n + i, 2 * q + 1]
+                if a != 0.0 or b != 0.0:
+                    acc[i] += (a * ds + b * dc) * fac
     for i in range(n):
         a = X[k - 1, n + i] * f
         b = acc[i] * f
@@ -133,10 +152,11 @@ def layout_term(AdT, slot, X, k, f, n, n2, nx, acc):
 
 
 @njit(cache=True)
-def taylor_vectors(AdT, slot, x0, h, X, n, nx, acc):
-    """``X[k] = (h^k / k!) At^k x0`` (k = 0, 1, ...; `layout_term`) until two consecutive
-    terms fall below 1e-17 of the largest; ``x(t_a + sigma h) = sum_k X[k] sigma^k``. Returns
-    the number of terms. ``X`` is (KMAX, >= nx)."""
+def taylor_vectors(AdT, Br, forced, slot, x0, sv, om, h, X, n, nx, acc):
+    """``X[k] = (h^k / k!) At^k x0`` (k = 0, 1, ...; `layout_term`, with a resonant harmonic's
+    forcing if ``forced``) until two consecutive terms fall below 1e-17 of the largest;
+    ``x(t_a + sigma h) = sum_k X[k] sigma^k``. Returns the number of terms. ``X`` is
+    (KMAX, >= nx)."""
     n2 = 2 * n
     big = 0.0
     for i in range(nx):
@@ -145,7 +165,7 @@ def taylor_vectors(AdT, slot, x0, h, X, n, nx, acc):
     small = 0
     K = 1
     for k in range(1, KMAX):
-        nrm = layout_term(AdT, slot, X, k, h / k, n, n2, nx, acc)
+        nrm = layout_term(AdT, slot, X, k, h / k, n, n2, nx, acc, Br, forced, sv, om, h)
         K = k + 1
         big, small = settled(nrm, big, small)
         if small >= 2:
@@ -160,7 +180,7 @@ def abs_taylor(AaT, slot, x, h, Xa, K, nx, n, acc):
     for i in range(nx):
         Xa[0, i] = abs(x[i])
     for k in range(1, K):
-        layout_term(AaT, slot, Xa, k, h / k, n, 2 * n, nx, acc)
+        layout_term(AaT, slot, Xa, k, h / k, n, 2 * n, nx, acc, AaT, False, x, x, h)
 
 
 @njit(cache=True, inline="always")
@@ -212,14 +232,11 @@ def cell_root(Ex, Es, Ea, slot, e, X, Xa, K, nx, s, om, h, deflate, P, S, stack,
 
 
 @njit(cache=True, inline="always")
-def taylor(Ax, AdT, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2, acc):
+def taylor(AdT, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2, acc):
     """Taylor vectors of the closed state over a cell, as many as the fastest harmonic needs
     too (the event functions' harmonic parts are expanded to the same order; the state's
     series may end sooner, e.g. a nilpotent mode: its further vectors are zero)."""
-    if taylor_only[slot]:
-        K = _taylor_forced(Ax, Br, slot, x, sv, om, h, X, nx, n2)
-    else:
-        K = taylor_vectors(AdT, slot, x, h, X, n2 // 2, nx, acc)
+    K = taylor_vectors(AdT, Br, taylor_only[slot], slot, x, sv, om, h, X, n2 // 2, nx, acc)
     wh = wmax[slot] * h
     f = 1.0
     Kh = 1
@@ -230,52 +247,6 @@ def taylor(Ax, AdT, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2, acc):
         for i in range(nx):
             X[K, i] = 0.0
         K += 1
-    return K
-
-
-@njit(cache=True)
-def _taylor_forced(Ax, Br, slot, x, sv, om, h, X, nx, n2):
-    """Taylor vectors with a resonant harmonic: its forcing ``Br s(t)`` enters the recursion
-    with the harmonics' exact derivatives."""
-    N = om.size
-    big = 0.0
-    for i in range(nx):
-        X[0, i] = x[i]
-        big = max(big, abs(x[i]))
-    small = 0
-    K = 1
-    for k in range(1, KMAX):
-        f = h / k
-        nrm = 0.0
-        for i in range(nx):
-            s = 0.0
-            for j in range(nx):
-                s += Ax[slot, i, j] * X[k - 1, j]
-            if i < n2:
-                # (k-1)-th Taylor coefficient of s(t) in the cell fraction: rotated by k-1
-                # quarter turns, times (w h)^(k-1) / (k-1)!
-                for q in range(N):
-                    a = Br[slot, i, 2 * q]
-                    b = Br[slot, i, 2 * q + 1]
-                    if a == 0.0 and b == 0.0:
-                        continue
-                    sn = sv[2 * q]
-                    cs = sv[2 * q + 1]
-                    wh = om[q] * h
-                    fac = 1.0
-                    for jj in range(k - 1):
-                        fac *= wh / (jj + 1)
-                    r4 = (k - 1) % 4
-                    ds = sn if r4 == 0 else (cs if r4 == 1 else (-sn if r4 == 2 else -cs))
-                    dc = cs if r4 == 0 else (-sn if r4 == 1 else (-cs if r4 == 2 else sn))
-                    s += (a * ds + b * dc) * fac
-            s *= f
-            X[k, i] = s
-            nrm = max(nrm, abs(s))
-        K = k + 1
-        big, small = settled(nrm, big, small)
-        if small >= 2:
-            break
     return K
 
 
@@ -471,7 +442,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
     ga, gb, da, db, gtol, xbar = w.ga, w.gb, w.da, w.db, w.gtol, w.xbar
     hv, hd, hp, ul, rc, rs, acc = w.hv, w.hd, w.hp, w.ul, w.rc, w.rs, w.acc
     Ec, Bc, Yr, Ex, Es, Ea, Dr = cc.Ec, cc.Bc, cc.Yr, cc.Ex, cc.Es, cc.Ea, cc.Dr
-    Ax, Br, Pi, M2h, M4h, Ah = cc.Ax, cc.Br, cc.Pi, cc.M2h, cc.M4h, cc.Ah
+    Br, Pi, M2h, M4h, Ah = cc.Br, cc.Pi, cc.M2h, cc.M4h, cc.Ah
     AdT, AaT = cc.AdT, cc.AaT
     # the arrays read out of their tuples once, not inside the loops: each such read is an
     # atomic reference-count increment and decrement
@@ -595,7 +566,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
                     v += Bc[l2, i, k] * abs(x[k])
                 xbar[i] = v
         else:
-            K = taylor(Ax, AdT, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2, acc)
+            K = taylor(AdT, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2, acc)
             counters[7] += 1
             spent[slot] += K * nx * nx
             for i in range(nx):
@@ -638,7 +609,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
         estar = -1
         if need:
             if K == 0:
-                K = taylor(Ax, AdT, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2, acc)
+                K = taylor(AdT, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2, acc)
             counters[8] += 1
             abs_taylor(AaT, slot, x, h, Xa, K, nx, n2 // 2, acc)
             for e in range(ne):

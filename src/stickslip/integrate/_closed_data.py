@@ -50,9 +50,9 @@ ClosedCache = namedtuple("ClosedCache", [
 
 #: the closed state's layout: ``x = [q, v, 1, P_0, P_1, ...]``, ``P_c`` channel c's polynomial
 #: generator (its value and first three derivatives). Of At's rows only those of v are dense,
-#: and only over the columns ``dense_col(0..)`` (q, v, the constant, and each channel's value
-#: and first two derivatives); `mode_closed` keeps that block transposed (``AdT[slot, c, i] =
-#: At[n + i, dense_col(c)]``, ``AaT`` its magnitudes) for `_closed.layout_term`
+#: and only over q, v, the constant, and each channel's value and first two derivatives;
+#: `mode_closed` keeps that block transposed, its columns in state order (``AdT[slot, c, i]``,
+#: ``AaT`` its magnitudes) for `_closed.layout_term`
 
 
 @njit(cache=True)
@@ -72,15 +72,6 @@ def new_closed_cache(slots, slots2, nx, n2, N, ne, jrows):
         e((slots2, jrows, nx + 2 * N, n2)), e((slots2, N)),
         e((slots2, N)), np.zeros(slots2, np.int64), np.zeros(slots2),
         e((slots, n2 + 1 + 3 * R, n2 // 2)), e((slots, n2 + 1 + 3 * R, n2 // 2)))
-
-
-@njit(cache=True, inline="always")
-def dense_col(c, n2):
-    """The state column of the c-th column of the dense block (`ClosedCache`)."""
-    if c <= n2:
-        return c
-    c -= n2 + 1
-    return n2 + 1 + 4 * (c // 3) + c % 3
 
 
 @njit(cache=True, inline="always")
@@ -133,11 +124,14 @@ def mode_closed(slot, em, ci, mc, cc, t_span):
     for i in range(nx):
         for k in range(nx):
             cc.Aa[slot, i, k] = abs(Ax[slot, i, k])
-    for c in range(n2 + 1 + 3 * R):
-        col = dense_col(c, n2)
+    c = 0
+    for col in range(nx):  # the dense columns: q, v, the constant, each channel's p, p', p''
+        if col > n2 and (col - n2 - 1) % 4 == 3:
+            continue
         for i in range(n):
             cc.AdT[slot, c, i] = Ax[slot, n + i, col]
             cc.AaT[slot, c, i] = abs(Ax[slot, n + i, col])
+        c += 1
     # particular solutions of the harmonics: P = [p, i w p], (-w^2 I - i w Av - Aq) p = b
     D = np.empty((n, n), np.complex128)
     p = np.empty(n, np.complex128)

@@ -17,7 +17,9 @@ from numba import njit
 from . import _closed as CL
 from . import _closed_data as CD
 from ._poly import KMAX
-from ._modes import STICK, build_mode, fill_z_row, find_slot, new_mode_cache, slip_columns
+from ._modes import (
+    STICK, build_mode, fill_input, fill_z_row, find_slot, new_mode_cache, slip_columns,
+)
 from .contracts import ExactRows
 
 SLOTS = 32
@@ -147,8 +149,6 @@ def exact_works(em, ki, ci, ts, ys, modes, t_span, gl_x, gl_w):
     acc = np.zeros(n)
     sv = np.zeros(nsw)
     sn = np.zeros(nsw)
-    yq = np.zeros((1, n2))
-    tq_ = np.zeros(1)
     pw = np.zeros(3)
     mode = np.zeros(max(m, 1), np.int8)
     # the arrays read out of their tuples once (`fill_z_row`)
@@ -156,8 +156,8 @@ def exact_works(em, ki, ci, ts, ys, modes, t_span, gl_x, gl_w):
     bk, ccoef = ci.bk, ci.coef
     F, vd = mc.F, em.vd
     Vf, Gz, Tf, Tv, Dv, cd = em.Vf, em.Gz, em.Tf, em.Tv, em.Dv, em.cd
-    Ax, AdT, Br, taylor_only, wmax, Pi, hcell = (cc.Ax, cc.AdT, cc.Br, cc.taylor_only, cc.wmax,
-                                                 cc.Pi, cc.hcell)
+    AdT, Br, taylor_only, wmax, Pi, hcell = (cc.AdT, cc.Br, cc.taylor_only, cc.wmax, cc.Pi,
+                                             cc.hcell)
     for row in range(N - 1):
         for c_ in range(3):
             works[row + 1, c_] = works[row, c_]
@@ -186,7 +186,7 @@ def exact_works(em, ki, ci, ts, ys, modes, t_span, gl_x, gl_w):
             if R > 0:
                 te = min(te, CD.next_knot(R, bk, t))
             h = te - t
-            K = CL.taylor(Ax, AdT, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2, acc)
+            K = CL.taylor(AdT, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2, acc)
             for q in range(gl_x.size):
                 sq = 0.5 * (gl_x[q] + 1.0)
                 tq = t + sq * h
@@ -195,9 +195,8 @@ def exact_works(em, ki, ci, ts, ys, modes, t_span, gl_x, gl_w):
                     v = CL.pval_col(X, K, i, sq)
                     for k in range(nsw):
                         v += Pi[slot, i, k] * sn[k]
-                    yq[0, i] = v
-                tq_[0] = tq
-                fill_z_row(tq_, yq, 0, n2, om, Om, knots, coef, delays, z)
+                    z[i] = v
+                fill_input(tq, om, Om, knots, coef, delays, z, n2)
                 if vd != 0:
                     slip_columns(em, z, mode)
                 _powers(m, Vf, Gz, Tf, Tv, Dv, cd, z, slot, F, mode, pw)

@@ -102,7 +102,14 @@ def fill_z_row(ts, ys, row, n2, om, Om, knots, coef, delays, z):
     reference count: inside the loop they were three quarters of the time)."""
     for i in range(n2):
         z[i] = ys[row, i]
-    input_eval(om, Om, knots, coef, delays, ts[row], z, n2)
+    fill_input(ts[row], om, Om, knots, coef, delays, z, n2)
+
+
+@njit(cache=True, inline="always")
+def fill_input(t, om, Om, knots, coef, delays, z, n2):
+    """The input part of `fill_z` (z's state part already set), the input's arrays passed in
+    (`fill_z_row`)."""
+    input_eval(om, Om, knots, coef, delays, t, z, n2)
     z[z.size - 1] = 1.0
 
 

@@ -42,6 +42,11 @@ FOUND = [
     # minutes; it now gives up (no verdict) and Karnopp's convergence holds Exact to account
     dict(seed=833399700, n_bodies=3, n_friction=2, pitch=True, damping=False,
          kinetic_ratio=1.0, loaded=False, kind="spline"),
+    # a lifted element touching down while moving (1.7 m/s, its normal force rising at
+    # 92 kN/s): at the contact event its normal force was -1.3e-10 N, beyond the selection's
+    # 64 roundings; judged lifted again, the contact fired again at once: "chattering"
+    dict(seed=745677493, n_bodies=3, n_friction=2, pitch=False, damping=False,
+         kinetic_ratio=1.0, loaded=True, kind="harmonic"),
 ]
 # (the draws whose DOP853 cross-check stopped as false chattering, reported "unavailable",
 # are tests/integrate/test_loaded_friction.py::test_numerical_propagation_sees_a_slip_...)
@@ -57,3 +62,21 @@ def test_an_undecided_reference_gives_no_verdict_and_karnopp_still_judges():
     assert str(out["vs_reference"]).startswith("unavailable (reference: ")
     # Karnopp at eta = 1e-6 within 1e-7 m of Exact over the whole run, the re-stick included
     assert out["karnopp_errors"][1] <= 1e-7
+
+
+def test_a_touchdown_a_rounding_below_zero_regains_contact():
+    # FOUND[3]: the lifted element f0 touches down at t = 0.9784 s and slips on; the same
+    # events as the DOP853 propagation (a numerical integration of the same law)
+    from property_checks import structure, track
+    from stickslip import Exact, simulate
+
+    kw = dict(FOUND[3])
+    exc, _ = track(kw["seed"], kw.pop("kind"))
+    sy = structure(**kw)
+    ex = simulate(sy, exc, Exact(), t_span=1.0)
+    num = simulate(sy, exc, Exact(propagation="numerical"), t_span=1.0, rtol=1e-12, atol=1e-14)
+    assert [(int(e["element"]), str(e["kind"])) for e in ex.events] == \
+        [(int(e["element"]), str(e["kind"])) for e in num.events]
+    assert abs(ex.events["t"] - num.events["t"]).max() < 1e-9
+    touch = [e for e in ex.events if e["t"] > 0.97 and e["element"] == 0]
+    assert [str(e["kind"]) for e in touch] == ["slip"]

@@ -387,6 +387,9 @@ def select_modes(z, mode_old, fired, em, mode_new, fb, ib, Gw, Fw, aw):
     """The modes after an event (or at the start), decided jointly.
 
     * A lifted element stays lifted unless it regains contact; one that loses contact lifts.
+      One whose contact event fired regains it even if its normal force there is a few
+      hundred roundings below zero (the event instant's own rounding times a steep rise):
+      judged lifted again, its contact would fire again at once, without end.
     * An element whose stick force reached a limit (fired up/down) slips that way (at that
       instant stick and slip are both consistent; the force is growing past the limit).
     * A slipping element that did not come to rest keeps slipping; a stuck one that did not
@@ -411,8 +414,8 @@ def select_modes(z, mode_old, fired, em, mode_new, fb, ib, Gw, Fw, aw):
         g = rowdot(Gz, j, z)
         nrm = rowdot(Nz, j, z)
         if load[j] != 0 and (fired[j] == FIRED_LIFT or (
-                mode_old[j] == LIFTED and fired[j] != FIRED_CONTACT)
-                or nrm < -TOL_ULPS * EPS * rowscale(Nz, j, z)):
+                mode_old[j] == LIFTED and fired[j] != FIRED_CONTACT) or (
+                fired[j] != FIRED_CONTACT and nrm < -TOL_ULPS * EPS * rowscale(Nz, j, z))):
             mode_new[j] = LIFTED
         elif fired[j] == FIRED_UP:
             mode_new[j] = 1

@@ -9,7 +9,8 @@ import os
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from property_checks import check
+from property_checks import check, structure, track
+from stickslip import Exact, simulate
 
 EXAMPLES = int(os.environ.get("STICKSLIP_FUZZ_EXAMPLES", "10"))
 
@@ -67,9 +68,6 @@ def test_an_undecided_reference_gives_no_verdict_and_karnopp_still_judges():
 def test_a_touchdown_a_rounding_below_zero_regains_contact():
     # FOUND[3]: the lifted element f0 touches down at t = 0.9784 s and slips on; the same
     # events as the DOP853 propagation (a numerical integration of the same law)
-    from property_checks import structure, track
-    from stickslip import Exact, simulate
-
     kw = dict(FOUND[3])
     exc, _ = track(kw["seed"], kw.pop("kind"))
     sy = structure(**kw)

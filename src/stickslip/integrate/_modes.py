@@ -413,9 +413,8 @@ def select_modes(z, mode_old, fired, em, mode_new, fb, ib, Gw, Fw, aw):
     for j in range(m):
         g = rowdot(Gz, j, z)
         nrm = rowdot(Nz, j, z)
-        if load[j] != 0 and (fired[j] == FIRED_LIFT or (
-                mode_old[j] == LIFTED and fired[j] != FIRED_CONTACT) or (
-                fired[j] != FIRED_CONTACT and nrm < -TOL_ULPS * EPS * rowscale(Nz, j, z))):
+        if load[j] != 0 and (fired[j] == FIRED_LIFT or (fired[j] != FIRED_CONTACT and (
+                mode_old[j] == LIFTED or nrm < -TOL_ULPS * EPS * rowscale(Nz, j, z)))):
             mode_new[j] = LIFTED
         elif fired[j] == FIRED_UP:
             mode_new[j] = 1

@@ -305,3 +305,24 @@ def test_numerical_propagation_sees_a_slip_shorter_than_a_sample(seed, n_bodies,
     t, j, k = ex.events["t"], ex.events["element"], ex.events["kind"]
     assert any(k[a] == "slip" and k[b] == "stick" and j[a] == j[b] and t[b] - t[a] < 5e-4
                for a in range(len(t)) for b in range(a + 1, len(t)))
+
+
+def test_numerical_propagation_fires_only_what_falls_from_a_wrong_start():
+    """At t = 0.10533 s the loaded element f0 reverses while f1 breaks away (one joint
+    selection); in the new mode f0's relative velocity falls from zero at once (the mode is
+    wrong from its start) while f1's rises. The numerical propagator fired both, so the
+    selection chose the same mode again, endlessly: a false chattering error after 9 events
+    (fuzz draw 679350505). Only what falls from the start fires: f0 sticks, as in the closed
+    form, and both propagations give the same events and states."""
+    from property_checks import structure, track
+
+    sy = structure(679350505, 1, 2, True, False, 0.7, True)
+    exc, _ = track(679350505, "harmonic")
+    ex = simulate(sy, exc, Exact(), t_span=1.0)
+    num = simulate(sy, exc, Exact(propagation="numerical"), t_span=1.0, rtol=1e-12,
+                   atol=1e-14)
+    assert [(j, k) for _, j, k in ex.events] == [(j, k) for _, j, k in num.events]
+    assert np.abs(ex.events["t"] - num.events["t"]).max() < 1e-9
+    assert np.abs(ex.q[~ex.is_event] - num.q[~num.is_event]).max() < 1e-9
+    at = [(int(j), str(k)) for t, j, k in num.events if abs(t - 0.105332784139) < 1e-9]
+    assert at == [(0, "slip"), (1, "slip"), (0, "stick")]

@@ -354,6 +354,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
             # above its tolerance (numerical samples cannot resolve a deflated root), and a
             # clearly negative sample before that is a short rise and fall, or a wrong mode
             smp[e, 0] = ga[e]
+            fire[e] = False  # (here: it falls from the step's start; see the event below)
             for q in range(1, 9):
                 smp[e, q] = _gd(Fd, yold, t, h, q / 8.0, slot, e, Ev, n2, ki, z, em, mode,
                                 wtmp, False)
@@ -389,6 +390,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
                         else:
                             sig = 0.0
                             estar = e
+                            fire[e] = True
                         break
                     continue
                 if smp[e, q] <= 0.0:
@@ -498,7 +500,14 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
             v = _g(te, t, wtmp, slot, e, Ev, n2, ki, z, em, mode)
             v2 = _gd(Fd, yold, t, h, s2, slot, e, Ev, n2, ki, z, em, mode, ytmp, False)
             tol = 1e3 * gtol[e]
-            fire[e] = e == estar or ((v <= tol or v2 <= 0.0) if za[e] == 0 else v < -tol)
+            if sig == 0.0 and abs(smp[e, 0]) <= gtol[e]:
+                # an event where the step starts (a mode wrong from its start): of the
+                # functions at zero there, those falling from it fire together; one rising
+                # sits on the root it started on (firing it too, the selection repeated the
+                # mode endlessly: a false chattering)
+                fire[e] = fire[e] or e == estar
+            else:
+                fire[e] = e == estar or ((v <= tol or v2 <= 0.0) if za[e] == 0 else v < -tol)
         for i in range(n2):
             y[i] = wtmp[i]
         counters[0] = n_steps

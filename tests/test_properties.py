@@ -50,7 +50,8 @@ FOUND = [
          kinetic_ratio=1.0, loaded=True, kind="harmonic"),
 ]
 # (the draws whose DOP853 cross-check stopped as false chattering, reported "unavailable",
-# are tests/integrate/test_loaded_friction.py::test_numerical_propagation_sees_a_slip_...)
+# are tests/integrate/test_loaded_friction.py::test_numerical_propagation_sees_a_slip_... and
+# ::test_numerical_propagation_fires_only_what_falls_from_a_wrong_start)
 
 
 def test_draws_the_fuzz_found():

@@ -282,6 +282,23 @@ def test_a_normal_force_that_touches_zero_does_not_chatter():
     assert np.all(np.abs(res.Ff[:, 0]) <= MU_S * N * (1 + 1e-9) + 1e-9)
 
 
+def _closed_form_as_dop853(seed, n_bodies, n_friction, pitch, damping, kinetic_ratio):
+    """A fuzz draw with a load-dependent element (`property_checks`), harmonic track, 1 s:
+    asserts that the closed form and the DOP853 propagation give the same events (elements,
+    kinds, times within 1e-9 s) and states (1e-9 m); returns both results."""
+    from property_checks import structure, track
+
+    sy = structure(seed, n_bodies, n_friction, pitch, damping, kinetic_ratio, True)
+    exc, _ = track(seed, "harmonic")
+    ex = simulate(sy, exc, Exact(), t_span=1.0)
+    num = simulate(sy, exc, Exact(propagation="numerical"), t_span=1.0, rtol=1e-12,
+                   atol=1e-14)
+    assert [(j, k) for _, j, k in ex.events] == [(j, k) for _, j, k in num.events]
+    assert np.abs(ex.events["t"] - num.events["t"]).max() < 1e-9
+    assert np.abs(ex.q[~ex.is_event] - num.q[~num.is_event]).max() < 1e-9
+    return ex, num
+
+
 @pytest.mark.parametrize("seed, n_bodies, n_friction, damping", [
     (513359268, 2, 2, True), (584598713, 3, 3, False)])
 def test_numerical_propagation_sees_a_slip_shorter_than_a_sample(seed, n_bodies, n_friction,
@@ -291,16 +308,7 @@ def test_numerical_propagation_sees_a_slip_shorter_than_a_sample(seed, n_bodies,
     falls back before any sample sees it. The numerical propagator took it for one that never
     rose, restarted at the same instant and stopped with a false chattering error (two draws
     of `benchmarks/fuzz.py`). Now both propagations give the same events and states."""
-    from property_checks import structure, track
-
-    sy = structure(seed, n_bodies, n_friction, False, damping, 1.0, True)
-    exc, _ = track(seed, "harmonic")
-    ex = simulate(sy, exc, Exact(), t_span=1.0)
-    num = simulate(sy, exc, Exact(propagation="numerical"), t_span=1.0, rtol=1e-12,
-                   atol=1e-14)
-    assert [(j, k) for _, j, k in ex.events] == [(j, k) for _, j, k in num.events]
-    assert np.abs(ex.events["t"] - num.events["t"]).max() < 1e-9
-    assert np.abs(ex.q[~ex.is_event] - num.q[~num.is_event]).max() < 1e-9
+    ex, _ = _closed_form_as_dop853(seed, n_bodies, n_friction, False, damping, 1.0)
     # the short slip is in the run: a breakaway followed by a stick within 0.5 ms
     t, j, k = ex.events["t"], ex.events["element"], ex.events["kind"]
     assert any(k[a] == "slip" and k[b] == "stick" and j[a] == j[b] and t[b] - t[a] < 5e-4
@@ -314,15 +322,6 @@ def test_numerical_propagation_fires_only_what_falls_from_a_wrong_start():
     selection chose the same mode again, endlessly: a false chattering error after 9 events
     (fuzz draw 679350505). Only what falls from the start fires: f0 sticks, as in the closed
     form, and both propagations give the same events and states."""
-    from property_checks import structure, track
-
-    sy = structure(679350505, 1, 2, True, False, 0.7, True)
-    exc, _ = track(679350505, "harmonic")
-    ex = simulate(sy, exc, Exact(), t_span=1.0)
-    num = simulate(sy, exc, Exact(propagation="numerical"), t_span=1.0, rtol=1e-12,
-                   atol=1e-14)
-    assert [(j, k) for _, j, k in ex.events] == [(j, k) for _, j, k in num.events]
-    assert np.abs(ex.events["t"] - num.events["t"]).max() < 1e-9
-    assert np.abs(ex.q[~ex.is_event] - num.q[~num.is_event]).max() < 1e-9
+    _, num = _closed_form_as_dop853(679350505, 1, 2, True, False, 0.7)
     at = [(int(j), str(k)) for t, j, k in num.events if abs(t - 0.105332784139) < 1e-9]
     assert at == [(0, "slip"), (1, "slip"), (0, "stick")]

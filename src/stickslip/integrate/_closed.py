@@ -11,6 +11,12 @@ above the largest error the interpolant can make, ``h^4 M4 / 384`` with M4 a rig
 its fourth derivative on the cell -- or its Taylor polynomial (with a rounding bound) is
 searched by `_poly.first_root`, which cannot skip a root. A function that starts at zero (a
 restart) is *deflated*. ``docs/exact.md`` gives the argument why no root pair can be missed.
+
+`advance` is compiled without numba's reference counting (``_nrt=False``): it allocates
+nothing -- the one allocating step of a cell, building a mode's cached propagators, is the
+caller's (`advance` returns `LEVEL2` before that cell and resumes after). With it, every array
+read out of a tuple or passed to an inlined helper inside the cell loop cost an atomic
+increment and decrement: 15-35 % of a solve (perf, seed and 100-harmonic cases).
 """
 
 from __future__ import annotations
@@ -23,7 +29,7 @@ from numba import njit
 
 from ..codes import MAX_STEPS, STEP_TOO_SMALL, SUCCESS
 from ._closed_data import (
-    CHEAP2, JMAX, knot_search, mode_level2, next_knot, poly_state, set_harmonics,
+    CHEAP2, JMAX, knot_search, next_knot, poly_state, set_harmonics,
 )
 from ._inputs import SLOPE_ULPS, slope_scale
 from ._modes import EV_ZERO, STICK, gridtime
@@ -33,6 +39,9 @@ from ._poly import (
 )
 
 EPS = 2.220446049250313e-16
+#: `advance`'s status "build the cached propagators of level-2 slot ``cc.l2of[slot]``, then call
+#: me again with ``resume``" (internal: never a run's status)
+LEVEL2 = -1
 ZERO_ULPS = 64.0  # a value within this many roundings of its terms' scale is zero
 CLEAR_ULPS = 6.4e4  # a slope beyond 1e3 times that is clearly nonzero
 
@@ -431,12 +440,15 @@ def torn_at_knot(Gz, m, r, bk, coef, t, mode, ul, x, n2, torn):
     return anyt
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slot, ne, einfo,
-            cc, w, za, kz, fire, torn, ts, ys, ms, isev, nrow, kg, counters):
+            cc, w, za, kz, fire, torn, ts, ys, ms, isev, nrow, kg, counters, resume):
     """Advance in the mode of ``slot`` from (t, y) to the first event or t1 (module docstring):
     returns ``(status, t, nrow, kg, have_event)`` with y, ``fire`` (the functions firing) and
-    ``torn`` (stuck elements an input's velocity jump tore loose) set at the event."""
+    ``torn`` (stuck elements an input's velocity jump tore loose) set at the event. Status
+    `LEVEL2` at t: the next cell wants the mode's cached propagators, level-2 slot
+    ``cc.l2of[slot]`` (assigned, not built); build them and call again at t with ``resume``
+    (the closed state, harmonics and event values at t are then ``w``'s, not taken from y)."""
     x, xb, sv, sb, srow, wrow = w.x, w.xb, w.sv, w.sb, w.srow, w.wrow
     X, Xa, Pc, Sc, stack = w.X, w.Xa, w.Pc, w.Sc, w.stack
     ga, gb, da, db, gtol, xbar = w.ga, w.gb, w.da, w.db, w.gtol, w.xbar
@@ -456,7 +468,8 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
     R = ci.R
     nx = n2 + 1 + 4 * R
     om = ci.om
-    enter(ci, t, y, slot, ne, nx, n2, Pi, Ex, Es, Dr, Ah, x, sv, ga, da, gtol, za, kz)
+    if not resume:
+        enter(ci, t, y, slot, ne, nx, n2, Pi, Ex, Es, Dr, Ah, x, sv, ga, da, gtol, za, kz)
     hc = hcell[slot]
     forced = taylor_only[slot]
     # a standard cell: J output intervals (dt_out <= hcell), 1/nsub of one, or hcell
@@ -539,8 +552,8 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
             l2of[slot] = l2
             J2[l2] = J if (record and nsub == 1) else 1
             hc2[l2] = hstd
-            mode_level2(slot, l2, nx, n2, N, dt_out, J2[l2], hstd, om, cc)
-            counters[6] += 1
+            counters[0] = n_cells - 1  # this cell is done after the build
+            return LEVEL2, t, nrow, kg, False
         use2 = use2 and l2 >= 0
         if l2 >= 0:
             used2[l2] = n_cells

@@ -24,7 +24,7 @@ from . import _closed as CL
 from . import _closed_data as CD
 from . import _numerical as NU
 from ._modes import (
-    C_BUILDS, C_HITS, C_MISSES, C_SEL, EV_ZERO, FIRED_CONTACT, FIRED_LIFT, FIRED_NONE,
+    C_BUILDS, C_HITS, C_MISSES, C_PROP, C_SEL, EV_ZERO, FIRED_CONTACT, FIRED_LIFT, FIRED_NONE,
     FIRED_START, FIRED_TORN, LIFTED,
     N_COUNTERS, STICK, at_rest, build_mode, fill_z, find_slot, fired_flag, new_mode_cache,
     project, select_modes,
@@ -196,13 +196,21 @@ def _solve(kind, em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells, 
     n_events = 0
     chatter = 0
     t_last = -np.inf
+    resume = False
     while status == SUCCESS:
         # ---- advance to the next event (or the end) ----------------------------------------
         ne = nev[slot]
         if closed:
             res = CL.advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode,
                              slot, ne, einfo, cc, cw, za, kz, fire, torn, ts, ys, ms, isev,
-                             nrow, kg, counters)
+                             nrow, kg, counters, resume)
+            resume = res[0] == CL.LEVEL2
+            if resume:  # the mode's cached propagators, built here (advance allocates nothing)
+                l2 = cc.l2of[slot]
+                CD.mode_level2(slot, l2, nx, n2, N, dt_out, cc.J2[l2], cc.hc2[l2], ci.om, cc)
+                counters[C_PROP] += 1
+                t, nrow, kg = res[1], res[2], res[3]
+                continue
         else:
             res = NU.advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode,
                              slot, ne, mc, rtol, atol, hmax, tab, nw, z, za, kz, fire, torn, ts,

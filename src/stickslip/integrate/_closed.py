@@ -356,37 +356,22 @@ def enter(ci, t, y, slot, ne, nx, n2, Pi, Ex, Es, Dr, Ah, x, sv, ga, da, gtol, z
         za[e] = 2 if kz[e] else (1 if abs(v) <= gtol[e] else 0)
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath={"reassoc", "contract"})
 def rows_cached(Yr, l2, nj, w, ys, row):
     """``ys[row + j] = Yr[l2, j] . w`` for j < nj (``w = [x, s]`` at the cell start): the
-    output rows inside a standard cell. Four outputs at a time in scalar accumulators --
-    independent chains the CPU overlaps and the compiler packs into one vector (2.5x faster
-    than one dot product per output, measured)."""
+    output rows inside a standard cell, one contiguous dot product per output. Reassociating
+    lets the compiler split each sum into several vector accumulators instead of one chain of
+    dependent additions: 1.8x faster with 100 harmonics (205 terms), 1.4x on a 40-harmonic
+    vehicle, even on the seed's 7 (measured). It changes the sum's rounding only, which is
+    within the rows' own (the row is an output, never fed back into the state)."""
     nw = w.size
     n2 = ys.shape[1]
-    nb = n2 - n2 % 4
     for j in range(nj):
-        r = row + j
-        for i in range(0, nb, 4):
-            a0 = 0.0
-            a1 = 0.0
-            a2 = 0.0
-            a3 = 0.0
+        for i in range(n2):
+            a = 0.0
             for k in range(nw):
-                wk = w[k]
-                a0 += Yr[l2, j, k, i] * wk
-                a1 += Yr[l2, j, k, i + 1] * wk
-                a2 += Yr[l2, j, k, i + 2] * wk
-                a3 += Yr[l2, j, k, i + 3] * wk
-            ys[r, i] = a0
-            ys[r, i + 1] = a1
-            ys[r, i + 2] = a2
-            ys[r, i + 3] = a3
-        for i in range(nb, n2):
-            a0 = 0.0
-            for k in range(nw):
-                a0 += Yr[l2, j, k, i] * w[k]
-            ys[r, i] = a0
+                a += Yr[l2, j, i, k] * w[k]
+            ys[row + j, i] = a
 
 
 @njit(cache=True, inline="always")

@@ -69,7 +69,7 @@ def new_closed_cache(slots, slots2, nx, n2, N, ne, jrows):
         np.zeros(slots), np.zeros(slots, np.bool_), np.zeros(slots),
         np.full(slots, -1, np.int64), np.full(slots2, -1, np.int64), np.zeros(slots2, np.int64),
         e((slots2, nx, nx)), e((slots2, nx, nx)),
-        e((slots2, jrows, nx + 2 * N, n2)), e((slots2, N)),
+        e((slots2, jrows, n2, nx + 2 * N)), e((slots2, N)),
         e((slots2, N)), np.zeros(slots2, np.int64), np.zeros(slots2),
         e((slots, n2 + 1 + 3 * R, n2 // 2)), e((slots, n2 + 1 + 3 * R, n2 // 2)))
 
@@ -282,9 +282,9 @@ def mode_level2(slot, l2, nx, n2, N, dt, J, hc, om, cc):
     """Cached propagators of the mode in ``slot`` (level-2 slot ``l2``): ``Ec = expm(At hc)``,
     ``Bc = expm(|At| hc)`` (the componentwise bound of the state over a cell), the rotation of
     the harmonics over a cell, and for ``J`` output rows per cell (``hc = J dt``) the row
-    propagators ``Yr[l2, j-1] = [expm(At j dt)[:2n], Pi Rot(j dt)]`` over ``[x_a, s_a]``,
-    stored transposed (``Yr[l2, j-1, k, i]``: consecutive outputs side by side, so a row is a
-    few vector operations). With rows, ``Ec`` is the J-th power of ``expm(At dt)`` (one
+    propagators ``Yr[l2, j-1] = [expm(At j dt)[:2n], Pi Rot(j dt)]`` over ``[x_a, s_a]``
+    (``Yr[l2, j-1, i, k]``: each output's row contiguous, a dot product the compiler splits
+    into vector accumulators -- `_closed.rows_cached`). With rows, ``Ec`` is the J-th power of ``expm(At dt)`` (one
     exponential, not two)."""
     Pi, Ec, Bc, Yr = cc.Pi, cc.Ec, cc.Bc, cc.Yr
     A = cc.Ax[slot, :nx, :nx].copy()
@@ -308,15 +308,15 @@ def mode_level2(slot, l2, nx, n2, N, dt, J, hc, om, cc):
     for j in range(1, J):
         for i in range(n2):
             for k in range(nx):
-                Yr[l2, j - 1, k, i] = Y[i, k]
+                Yr[l2, j - 1, i, k] = Y[i, k]
         for k in range(N):
             s, c = sin_cos(om[k] * j * dt)
             for i in range(n2):
                 a = Pi[slot, i, 2 * k]
                 b = Pi[slot, i, 2 * k + 1]
                 # Pi_k [sin(th + wt), cos(th + wt)] = Pi_k Rot [sin th, cos th]
-                Yr[l2, j - 1, nx + 2 * k, i] = a * c - b * s
-                Yr[l2, j - 1, nx + 2 * k + 1, i] = a * s + b * c
+                Yr[l2, j - 1, i, nx + 2 * k] = a * c - b * s
+                Yr[l2, j - 1, i, nx + 2 * k + 1] = a * s + b * c
         matmul(Y, E1, Yn)
         Y[:, :] = Yn
     for i in range(nx):

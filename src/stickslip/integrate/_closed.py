@@ -323,6 +323,36 @@ def deflated_clear(Es, Ea, Dr, M2h, M4h, slot, e, x, sv, om, xbar, h, nx):
     return 0.5 * d2 + min(0.0, d3 * h / 6.0) - m4 * h * h / 24.0 > 0.0
 
 
+@njit(cache=True, inline="always")
+def excluded(Es, Ea, Dr, M2h, M4h, slot, e, x, sv, om, xbar, h, nx, ga, da, gb, db, gtol, za,
+             forced):
+    """Whether event function e provably has no root on the cell (module docstring): the
+    cubic Hermite interpolant of its values ``ga``, ``gb`` and slopes ``da``, ``db`` at the
+    ends stays above ``h^4 M4 / 384`` (M4 from the bound ``xbar`` of |x| over the cell), or,
+    at zero at the start (``za``), `deflated_clear`. Never with a resonant harmonic's forcing
+    (``forced``: no M4)."""
+    if forced or (za == 0 and gb <= gtol):
+        return False
+    if za > 0:
+        return gb > gtol and deflated_clear(Es, Ea, Dr, M2h, M4h, slot, e, x, sv, om, xbar, h,
+                                            nx)
+    m4 = M4h[slot, e]
+    for i in range(nx):
+        m4 += Dr[slot, e, 2 * nx + i] * xbar[i]
+    return hermite_min(ga, da * h, gb, db * h) > m4 * (h * h * h * h / 384.0) + gtol
+
+
+@njit(cache=True, inline="always")
+def taylor_bound(X, K, nx, xbar):
+    """``xbar = sum_k |X[k]|`` (with a margin for its rounding): a bound of |x| over the cell
+    (``x(t_a + sigma h) = sum_k X[k] sigma^k``, 0 <= sigma <= 1)."""
+    for i in range(nx):
+        a = 0.0
+        for k in range(K - 1, -1, -1):
+            a += abs(X[k, i])
+        xbar[i] = 1.000001 * a
+
+
 # ---------------------------------------------------------------------------------------------
 # entering a mode, rows, the mechanical state
 # ---------------------------------------------------------------------------------------------
@@ -569,12 +599,10 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
             spent[slot] += K * nx * nx
             for i in range(nx):
                 v = 0.0
-                a = 0.0
                 for k in range(K - 1, -1, -1):
                     v += X[k, i]
-                    a += abs(X[k, i])
                 xb[i] = v
-                xbar[i] = 1.000001 * a
+            taylor_bound(X, K, nx, xbar)
             set_harmonics(om, tb, sb)
         if R > 0:
             # the generator exactly from the coefficients (no drift); at a knot the piece that
@@ -587,27 +615,29 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
         # of |x| over the cell, plus the harmonics' w^4); the others are searched on their
         # Taylor polynomial, which cannot skip a root
         need = False
-        h4 = h * h * h * h / 384.0
         for e in range(ne):
             v, d = value_slope(Ex, Es, Dr, slot, e, xb, sb, om, nx)
             gb[e] = v
             db[e] = d
-            bad = za[e] > 0 or forced or v <= gtol[e]
-            if not bad:
-                m4 = M4h[slot, e]
-                for i in range(nx):
-                    m4 += Dr[slot, e, 2 * nx + i] * xbar[i]
-                bad = hermite_min(ga[e], da[e] * h, v, d * h) <= m4 * h4 + gtol[e]
-            elif za[e] > 0 and not forced and v > gtol[e]:
-                bad = not deflated_clear(Es, Ea, Dr, M2h, M4h, slot, e, x, sv, om, xbar, h,
-                                             nx)
-            fire[e] = bad  # (here: "to be searched"; no event has fired yet)
-            need = need or bad
+            fire[e] = not excluded(Es, Ea, Dr, M2h, M4h, slot, e, x, sv, om, xbar, h, nx, ga[e],
+                                   da[e], v, d, gtol[e], za[e], forced)
+            need = need or fire[e]  # (here: "to be searched"; no event has fired yet)
         sig = -1.0
         estar = -1
+        if need and K == 0:
+            # a standard cell: the Taylor vectors the search needs bound |x| over the cell
+            # far more tightly than expm(|At| h) |x_a| does -- with them, the functions that
+            # bound could not exclude are tested again (most pass: a search saved)
+            K = taylor(AdT, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2, acc)
+            taylor_bound(X, K, nx, xbar)
+            need = False
+            for e in range(ne):
+                if fire[e]:
+                    fire[e] = not excluded(Es, Ea, Dr, M2h, M4h, slot, e, x, sv, om, xbar, h,
+                                           nx, ga[e], da[e], gb[e], db[e], gtol[e], za[e],
+                                           forced)
+                    need = need or fire[e]
         if need:
-            if K == 0:
-                K = taylor(AdT, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2, acc)
             counters[8] += 1
             abs_taylor(AaT, slot, x, h, Xa, K, nx, n2 // 2, acc)
             for e in range(ne):

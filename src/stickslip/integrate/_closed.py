@@ -504,7 +504,11 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
     if record:
         for k in range(N):
             rs[k], rc[k] = sin_cos(om[k] * dt_out)
-    cost2 = 60.0 * nx * nx * nx + J * n2 * (nx + nsw) * nx
+    # the price of a mode's cached propagators in flop-like units (three exponentials, the J
+    # row propagators) -- twice their flop count: at 60 nx^3 the 10-DOF Barber wagon bought
+    # propagators for modes it then left within a few cells (22-32 % slower, the 6-DOF vehicle
+    # 5-12 %; the seed and 100 harmonics unchanged, measured)
+    cost2 = 2.0 * (60.0 * nx * nx * nx + J * n2 * (nx + nsw) * nx)
     tknot = next_knot(R, bk, t) if R > 0 else np.inf
     isub = 0  # with nsub > 1: sub-cells done in the current output interval
     if record and nsub > 1:

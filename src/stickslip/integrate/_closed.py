@@ -16,7 +16,7 @@ restart) is *deflated*. ``docs/exact.md`` gives the argument why no root pair ca
 nothing -- the one allocating step of a cell, building a mode's cached propagators, is the
 caller's (`advance` returns `LEVEL2` before that cell and resumes after). With it, every array
 read out of a tuple or passed to an inlined helper inside the cell loop cost an atomic
-increment and decrement: 15-35 % of a solve (perf, seed and 100-harmonic cases).
+increment and decrement: 13-31 % of a solve (the least of repeated runs, six cases).
 """
 
 from __future__ import annotations
@@ -630,8 +630,8 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
         estar = -1
         if need and K == 0:
             # a standard cell: the Taylor vectors the search needs bound |x| over the cell
-            # far more tightly than expm(|At| h) |x_a| does -- with them, the functions that
-            # bound could not exclude are tested again (most pass: a search saved)
+            # more tightly than expm(|At| h) |x_a| does -- with them, the functions that bound
+            # could not exclude are tested again (1-10 % of the searches saved, measured)
             K = taylor(AdT, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2, acc)
             taylor_bound(X, K, nx, xbar)
             need = False

@@ -284,8 +284,8 @@ def mode_level2(slot, l2, nx, n2, N, dt, J, hc, om, cc):
     the harmonics over a cell, and for ``J`` output rows per cell (``hc = J dt``) the row
     propagators ``Yr[l2, j-1] = [expm(At j dt)[:2n], Pi Rot(j dt)]`` over ``[x_a, s_a]``
     (``Yr[l2, j-1, i, k]``: each output's row contiguous, a dot product the compiler splits
-    into vector accumulators -- `_closed.rows_cached`). With rows, ``Ec`` is the J-th power of ``expm(At dt)`` (one
-    exponential, not two)."""
+    into vector accumulators -- `_closed.rows_cached`). With rows, ``Ec`` is the J-th power of
+    ``expm(At dt)`` (one exponential, not two)."""
     Pi, Ec, Bc, Yr = cc.Pi, cc.Ec, cc.Bc, cc.Yr
     A = cc.Ax[slot, :nx, :nx].copy()
     B = expm(cc.Aa[slot, :nx, :nx] * hc)

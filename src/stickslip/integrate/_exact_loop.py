@@ -204,18 +204,17 @@ def _solve(kind, em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells, 
             res = CL.advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode,
                              slot, ne, einfo, cc, cw, za, kz, fire, torn, ts, ys, ms, isev,
                              nrow, kg, counters, resume)
-            resume = res[0] == CL.LEVEL2
-            if resume:  # the mode's cached propagators, built here (advance allocates nothing)
-                l2 = cc.l2of[slot]
-                CD.mode_level2(slot, l2, nx, n2, N, dt_out, cc.J2[l2], cc.hc2[l2], ci.om, cc)
-                counters[C_PROP] += 1
-                t, nrow, kg = res[1], res[2], res[3]
-                continue
         else:
             res = NU.advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode,
                              slot, ne, mc, rtol, atol, hmax, tab, nw, z, za, kz, fire, torn, ts,
                              ys, ms, isev, nrow, kg, counters)
         st, t, nrow, kg, have_event = res
+        resume = closed and st == CL.LEVEL2
+        if resume:  # the mode's cached propagators, built here (advance allocates nothing)
+            l2 = cc.l2of[slot]
+            CD.mode_level2(slot, l2, nx, n2, N, dt_out, cc.J2[l2], cc.hc2[l2], ci.om, cc)
+            counters[C_PROP] += 1
+            continue
         if st != SUCCESS:
             status = st
             break

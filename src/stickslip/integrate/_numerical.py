@@ -9,6 +9,12 @@ sampled minimum near zero, searched by golden section) is refined by regula fals
 function at zero when the mode starts (the root the restart sits on) is deflated: its samples
 are divided by the cell fraction, so the search looks for the next root. Not a guarantee like
 the closed form's: numerical, to its tolerances.
+
+The stepper and its per-evaluation helpers (`_rhs`, `_g`, `_gd`, `_dense`, `_root`) are
+compiled without numba's reference counting (``_nrt=False``, as `_closed.advance`): they
+allocate nothing, and every read of an array out of the model's or the input's tuple cost an
+atomic increment and decrement -- 70 % of a solve (perf, the seed at 13 846 evaluations of the
+right-hand side; 19-24 ms before, 6-7 ms after, the least and the median of 15 runs).
 """
 
 from __future__ import annotations
@@ -72,7 +78,7 @@ def _z(t, tp, y, n2, ki, z, em, mode):
         slip_columns(em, z, mode)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _rhs(t, tp, y, slot, Acc, n, ki, z, out, row, em, mode):
     _z(t, tp, y, 2 * n, ki, z, em, mode)
     for i in range(n):
@@ -83,7 +89,7 @@ def _rhs(t, tp, y, slot, Acc, n, ki, z, out, row, em, mode):
         out[row, n + i] = s
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _dense(Fd, y_old, sig, out):
     """DOP853's 7th-order interpolant (scipy ``Dop853DenseOutput``) at the step fraction sig."""
     ny = y_old.size
@@ -98,7 +104,7 @@ def _dense(Fd, y_old, sig, out):
         out[i] = v + y_old[i]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _g(t, tp, y, slot, e, Ev, n2, ki, z, em, mode):
     _z(t, tp, y, n2, ki, z, em, mode)
     s = 0.0
@@ -107,7 +113,7 @@ def _g(t, tp, y, slot, e, Ev, n2, ki, z, em, mode):
     return s
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _gd(Fd, yold, t, h, sig, slot, e, Ev, n2, ki, z, em, mode, w, deflate):
     """Event function e on the dense output at the step fraction sig (divided by sig when
     deflated)."""
@@ -116,7 +122,7 @@ def _gd(Fd, yold, t, h, sig, slot, e, Ev, n2, ki, z, em, mode, w, deflate):
     return v / sig if deflate else v
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _root(Fd, yold, t, h, slot, e, Ev, n2, ki, z, em, mode, w, deflate, lo, hi, flo, fhi):
     """Root in [lo, hi] (``flo > 0 >= fhi``): regula falsi (Illinois), bisection safeguard,
     to 1e-14 s."""
@@ -209,7 +215,7 @@ def at_knot(em, ki, tl, t, y, mode, slot, ne, mc, nw, z, za, fire, torn):
     return ev
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slot, ne, mc,
             rtol, atol, hmax, tab, nw, z, za, kz, fire, torn, ts, ys, ms, isev, nrow, kg,
             counters):

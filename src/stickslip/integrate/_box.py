@@ -12,6 +12,10 @@ forces are not. Then the problem is solved with ``G_SS + eps W``, ``W = diag(1/l
 smallest ``sum F_j^2 / lim_j`` -- dependent elements share their common force in proportion to
 their limits and reach them together (`stickslip.integrate._linalg.weighted_pinv` is the exact
 counterpart used for the stick-force rows of a mode).
+
+Compiled without numba's reference counting (``_nrt=False``): the solver allocates nothing and
+runs at every Karnopp stage with an element in its band -- each array argument cost an atomic
+increment and decrement (Karnopp RK23 on the seed 15 % faster without, the least of 7 runs).
 """
 
 from __future__ import annotations
@@ -23,7 +27,7 @@ RCOND_MIN = 1e-10
 REG = 1e-12
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _solve_dense(A, b, rb, ns):
     """Solve ``A[:ns,:ns] x = b[rb, :ns]`` in place (Gaussian elimination, partial pivoting).
     Returns the smallest |pivot| over the largest (0 for a singular matrix)."""
@@ -61,7 +65,7 @@ def _solve_dense(A, b, rb, ns):
     return small / big if big > 0.0 else 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def box_solve(G, ns, fb, ib, Gw):
     """Solve the box problem for the stuck set ``ib[0, :ns]``.
 
@@ -114,7 +118,7 @@ def box_solve(G, ns, fb, ib, Gw):
     return it
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _bpp(G, ns, fb, ib, Gw, rcond_min):
     """Block principal pivoting on ``G_SS + diag(fb[4])``; -2: a free block's pivots fell
     below ``rcond_min`` of its largest (singular)."""

@@ -484,6 +484,53 @@ def test_grid_options():
     assert np.all(fine.events["kind"] == coarse.events["kind"])
 
 
+def test_a_run_does_not_depend_on_the_runs_before():
+    """The per-mode caches' memory is kept between runs (`exact.workspace`, per thread and
+    shape) and emptied at each start: a run's result is bit for bit that of a run in a fresh
+    thread, whatever ran before -- other shapes, more modes than this run visits, numerical
+    propagation, shapes beyond the number kept (evicted and made again)."""
+    import threading
+
+    from builders import chain
+    from stickslip.integrate import exact as EX
+    from stickslip.seed.laws import seed_dampers
+
+    runs = {
+        "seed": lambda: simulate(seed_2dof(), SEED_EXC, Exact(), t_span=3.0),
+        "seed_norec": lambda: simulate(seed_2dof(), SEED_EXC, Exact(), t_span=3.0,
+                                       record=False),
+        # the seed's shape, other particular solutions and other friction levels
+        "seed_other": lambda: simulate(seed_dampers(f_kinetic=2000.0), Harmonic(0.015, 7.0),
+                                       Exact(), t_span=3.0),
+        "chain": lambda: simulate(chain(4), Harmonic(0.01, 12.0), Exact(), t_span=1.0),
+        "numerical": lambda: simulate(seed_2dof(), SEED_EXC, Exact("numerical"), t_span=1.0),
+        "sampled": lambda: simulate(seed_2dof(), SampledTrack(
+            np.linspace(-0.1, 3.1, 321), 0.02 * np.sin(5.0 * np.linspace(-0.1, 3.1, 321))),
+            Exact(), t_span=3.0),
+    }
+
+    def arrays(r):
+        return (r.t, r.q, r.v, r.Ff, r.mode, r.events["t"])
+
+    fresh = {}
+
+    def in_fresh_thread(name):
+        th = threading.Thread(target=lambda: fresh.__setitem__(name, arrays(runs[name]())))
+        th.start()
+        th.join()
+
+    for name in runs:
+        in_fresh_thread(name)
+    assert len(runs) > EX.WORKSPACES
+    order = ["chain", "seed", "numerical", "seed_norec", "sampled", "seed", "seed_other", "seed",
+             "chain", "seed_other"]
+    for name in order:
+        got = arrays(runs[name]())
+        for a, b in zip(got, fresh[name]):
+            assert a.shape == b.shape and np.array_equal(a, b), name
+    assert len(EX._LOCAL.spaces) <= EX.WORKSPACES
+
+
 # ------------------------------------------------------------------------------------------
 # errors
 # ------------------------------------------------------------------------------------------

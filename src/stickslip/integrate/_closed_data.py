@@ -74,13 +74,26 @@ def new_closed_cache(slots, slots2, nx, n2, N, ne, jrows):
         e((slots, n2 + 1 + 3 * R, n2 // 2)), e((slots, n2 + 1 + 3 * R, n2 // 2)))
 
 
+@njit(cache=True)
+def reset_closed_cache(cc, filled):
+    """Empty the caches for a new run, in place (`new_closed_cache`'s state): no slot owns
+    cached propagators (``l2of`` of the ``filled`` slots the last run used, the pool's owners
+    and stamps); every other entry is written before it is read."""
+    l2of, owner2, used2 = cc.l2of, cc.owner2, cc.used2
+    for q in range(min(filled, l2of.size)):
+        l2of[q] = -1
+    for q in range(owner2.size):
+        owner2[q] = -1
+        used2[q] = 0
+
+
 @njit(cache=True, inline="always")
-def _limit_pair(em, einfo, slot, e):
+def _limit_pair(load, einfo, slot, e):
     """Whether event function e is a stuck element's lower-limit function following its upper
     one (``Ls + F`` after ``Ls - F``: the same rows up to sign, the constant aside -- for a
     constant limit only; a load-dependent one moves with the state)."""
     return e > 0 and einfo[slot, e, 1] == -1 and einfo[slot, e - 1, 1] == 1 and \
-        einfo[slot, e, 0] == einfo[slot, e - 1, 0] and em.load[einfo[slot, e, 0]] == 0
+        einfo[slot, e, 0] == einfo[slot, e - 1, 0] and load[einfo[slot, e, 0]] == 0
 
 
 @njit(cache=True)
@@ -93,13 +106,17 @@ def mode_closed(slot, em, ci, mc, cc, t_span):
     ``M2h``/``M4h``/``Ah`` (the harmonics' bounds of those derivatives and the size of each
     event function), ``rho`` (a bound of At's spectral radius), the cell length ``hcell`` and
     ``taylor_only`` (a resonant harmonic: no cached propagators)."""
-    Acc, Ev, nev = mc.Acc, mc.Ev, mc.nev
+    # every array read out of its tuple once: inside the loops each read was an atomic
+    # reference-count increment and decrement (three quarters of those in a vehicle's solve)
+    Acc, Ev, nev, einfo = mc.Acc, mc.Ev, mc.nev, mc.einfo
     Ax, Pi, Br, Ex, Es, Ea, Dr = cc.Ax, cc.Pi, cc.Br, cc.Ex, cc.Es, cc.Ea, cc.Dr
+    Aa, AdT, AaT, M2h, M4h, Ah = cc.Aa, cc.AdT, cc.AaT, cc.M2h, cc.M4h, cc.Ah
+    om, Om, load = ci.om, ci.Om, em.load
     n = em.n
     n2 = 2 * n
     r = em.r
     nz = em.nz
-    N = ci.om.size
+    N = om.size
     R = ci.R
     nx = n2 + 1 + 4 * R
     U = n2  # z columns of u, u', u''
@@ -123,14 +140,14 @@ def mode_closed(slot, em, ci, mc, cc, t_span):
         Ax[slot, base + 2, base + 3] = 1.0
     for i in range(nx):
         for k in range(nx):
-            cc.Aa[slot, i, k] = abs(Ax[slot, i, k])
+            Aa[slot, i, k] = abs(Ax[slot, i, k])
     c = 0
     for col in range(nx):  # the dense columns: q, v, the constant, each channel's p, p', p''
         if col > n2 and (col - n2 - 1) % 4 == 3:
             continue
         for i in range(n):
-            cc.AdT[slot, c, i] = Ax[slot, n + i, col]
-            cc.AaT[slot, c, i] = abs(Ax[slot, n + i, col])
+            AdT[slot, c, i] = Ax[slot, n + i, col]
+            AaT[slot, c, i] = abs(Ax[slot, n + i, col])
         c += 1
     # particular solutions of the harmonics: P = [p, i w p], (-w^2 I - i w Av - Aq) p = b
     D = np.empty((n, n), np.complex128)
@@ -138,7 +155,7 @@ def mode_closed(slot, em, ci, mc, cc, t_span):
     resonant = False
     wmax = 0.0
     for k in range(N):
-        w = ci.om[k]
+        w = om[k]
         for i in range(n):
             for j in range(n):
                 D[i, j] = -Acc[slot, i, j] - 1j * w * Acc[slot, i, n + j]
@@ -149,8 +166,8 @@ def mode_closed(slot, em, ci, mc, cc, t_span):
             si = 0.0
             for j in range(3 * r):
                 a = Acc[slot, i, U + j]
-                sr += a * ci.Om[j, 2 * k + 1]  # b = (cos column) - i (sin column)
-                si -= a * ci.Om[j, 2 * k]
+                sr += a * Om[j, 2 * k + 1]  # b = (cos column) - i (sin column)
+                si -= a * Om[j, 2 * k]
             p[i] = sr + 1j * si
             amp = max(amp, abs(sr) + abs(si))
         if amp > 0.0:
@@ -191,14 +208,14 @@ def mode_closed(slot, em, ci, mc, cc, t_span):
             Ex[slot, e, base] = Ev[slot, e, U + c]
             Ex[slot, e, base + 1] = Ev[slot, e, U + r + c]
             Ex[slot, e, base + 2] = Ev[slot, e, U + 2 * r + c]
-        if _limit_pair(em, mc.einfo, slot, e):  # the negated harmonic part of its pair
+        if _limit_pair(load, einfo, slot, e):  # the negated harmonic part of its pair
             for c in range(2 * N):
                 Es[slot, e, c] = -Es[slot, e - 1, c]
             for k in range(N):
                 Ea[slot, e, k] = Ea[slot, e - 1, k]
-            cc.M2h[slot, e] = cc.M2h[slot, e - 1]
-            cc.M4h[slot, e] = cc.M4h[slot, e - 1]
-            cc.Ah[slot, e] = cc.Ah[slot, e - 1]
+            M2h[slot, e] = M2h[slot, e - 1]
+            M4h[slot, e] = M4h[slot, e - 1]
+            Ah[slot, e] = Ah[slot, e - 1]
             continue
         # Es = Ev_y Pi + Ev_w Om, row by row (contiguous, vectorized)
         for c in range(2 * N):
@@ -212,7 +229,7 @@ def mode_closed(slot, em, ci, mc, cc, t_span):
             a = Ev[slot, e, U + j]
             if a != 0.0:
                 for c in range(2 * N):
-                    Es[slot, e, c] += a * ci.Om[j, c]
+                    Es[slot, e, c] += a * Om[j, c]
         m2 = 0.0
         m4 = 0.0
         ah = 0.0
@@ -222,14 +239,14 @@ def mode_closed(slot, em, ci, mc, cc, t_span):
             if a > 0.0:
                 # a harmonic seen by an event function directly (e.g. the track velocity in a
                 # relative velocity) bounds the cell like one that forces the state does
-                wmax = max(wmax, ci.om[k])
-            w2 = ci.om[k] ** 2
+                wmax = max(wmax, om[k])
+            w2 = om[k] ** 2
             m2 += a * w2
             m4 += a * w2 * w2
             ah += a
-        cc.M2h[slot, e] = m2
-        cc.M4h[slot, e] = m4
-        cc.Ah[slot, e] = ah
+        M2h[slot, e] = m2
+        M4h[slot, e] = m4
+        Ah[slot, e] = ah
     # Ex At^k, k = 1..4 (the derivatives' rows and their bounds' rows), as row-vector chains
     # (ne nx^2 each, no matrix powers); a stuck element's two limit functions differ only by
     # sign there (Ls is a constant), so the second is the negated first
@@ -237,7 +254,7 @@ def mode_closed(slot, em, ci, mc, cc, t_span):
     r0 = np.empty(nx)
     r1 = np.empty(nx)
     for e in range(ne):
-        if _limit_pair(em, mc.einfo, slot, e):
+        if _limit_pair(load, einfo, slot, e):
             for k in range(nx):
                 Dr[slot, e, k] = -Dr[slot, e - 1, k]
                 Dr[slot, e, nx + k] = Dr[slot, e - 1, nx + k]

@@ -13,6 +13,7 @@ points `solve_closed` and `solve_numerical`.
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 import numpy as np
 from numba import njit
@@ -27,12 +28,25 @@ from ._modes import (
     C_BUILDS, C_HITS, C_MISSES, C_PROP, C_SEL, EV_ZERO, FIRED_CONTACT, FIRED_LIFT, FIRED_NONE,
     FIRED_START, FIRED_TORN, LIFTED,
     N_COUNTERS, STICK, at_rest, build_mode, fill_z, find_slot, fired_flag, new_mode_cache,
-    project, select_modes,
+    project, reset_mode_cache, select_modes,
 )
 from .contracts import ExactRun
 
 CLOSED = 0
 NUMERICAL = 1
+
+#: the per-mode caches of a run (`_modes.ModeCache`, `_closed_data.ClosedCache`), kept by the
+#: driver between runs of one shape and emptied at each run's start (`exact.workspace`)
+ExactWorkspace = namedtuple("ExactWorkspace", ["mc", "cc"])
+
+
+@njit(cache=True)
+def new_workspace(n, m, nz, slots, cslots, slots2, nx, n2, N, ne, jrows):
+    """An `ExactWorkspace` of ``slots`` modes (``cslots`` of them with closed-form data) and
+    ``slots2`` cached propagators (``jrows`` row propagators each) -- address space only:
+    memory is touched when a run fills a slot."""
+    return ExactWorkspace(new_mode_cache(n, m, nz, slots),
+                          CD.new_closed_cache(cslots, slots2, nx, n2, N, ne, jrows))
 
 
 @njit(cache=True)
@@ -71,16 +85,16 @@ def _put_row(ts, ys, ms, isev, row, t, y, mode, n2, m, ev):
 
 @njit(cache=True)
 def solve_closed(em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells, max_chatter,
-                 chatter_window, slots, slots2):
+                 chatter_window, ws):
     return _solve(CLOSED, em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells,
-                  max_chatter, chatter_window, slots, slots2, 0.0, 0.0, 0.0, NU.empty_tableau())
+                  max_chatter, chatter_window, ws, 0.0, 0.0, 0.0, NU.empty_tableau())
 
 
 @njit(cache=True)
 def solve_numerical(em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells,
-                    max_chatter, chatter_window, slots, rtol, atol, hmax, tab):
+                    max_chatter, chatter_window, ws, rtol, atol, hmax, tab):
     return _solve(NUMERICAL, em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells,
-                  max_chatter, chatter_window, slots, 1, rtol, atol, hmax, tab)
+                  max_chatter, chatter_window, ws, rtol, atol, hmax, tab)
 
 
 EPS = 2.220446049250313e-16
@@ -117,7 +131,7 @@ def normal_slope(em, Acc, slot, j, z):
 
 @njit(cache=True, inline="always")
 def _solve(kind, em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells, max_chatter,
-           chatter_window, slots, slots2, rtol, atol, hmax, tab):
+           chatter_window, ws, rtol, atol, hmax, tab):
     n = em.n
     m = em.m
     nz = em.nz
@@ -127,11 +141,12 @@ def _solve(kind, em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells, 
     N = ci.om.size
     nx = n2 + 1 + 4 * ci.R
     span = t1 - t0
-    mc = new_mode_cache(n, m, nz, slots)
+    mc = ws.mc
+    cc = ws.cc
+    CD.reset_closed_cache(cc, mc.clock[1])
+    reset_mode_cache(mc)
     nev, einfo, Acc, Gi = mc.nev, mc.einfo, mc.Acc, mc.Gi  # read once (`_closed.advance`)
     closed = kind == CLOSED
-    cc = CD.new_closed_cache(slots if closed else 1, slots2 if closed else 1, nx, n2, N,
-                             ne_max, CD.JMAX - 1 if (record and closed) else 1)
     cw = CL.new_closed_work(nx, N, ne_max, ci.R)
     nw = NU.new_workspace(n2, NU.stages(tab), ne_max, tab, em.r)
     # ---- output ---------------------------------------------------------------------------

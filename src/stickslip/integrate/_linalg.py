@@ -69,7 +69,7 @@ def solve_multi(A, B, ns, nrhs):
     return small / big if big > 0.0 else 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def csolve_into(M, x):
     """Solve the complex system ``M y = x`` in place (y in x; M is destroyed), partial
     pivoting by ``|re| + |im|`` (LAPACK's ``cabs1``: no square roots). Returns ``rcond``, the

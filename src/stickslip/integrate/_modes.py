@@ -95,6 +95,20 @@ def new_mode_cache(n, m, nz, slots):
                      np.zeros(slots, np.int64), np.empty((slots, mm, mm)))
 
 
+@njit(cache=True)
+def reset_mode_cache(mc):
+    """Empty a mode cache for a new run, in place: its table and counters, and the LRU stamps
+    of the slots the last run filled (`new_mode_cache`'s state; the rows are written before
+    they are read)."""
+    used, clock, index = mc.used, mc.clock, mc.index
+    for q in range(min(clock[1], used.size)):
+        used[q] = -1
+    for q in range(clock.size):
+        clock[q] = 0
+    for q in range(index.size):
+        index[q] = -1
+
+
 @njit(cache=True, inline="always")
 def fill_z_row(ts, ys, row, n2, om, Om, knots, coef, delays, z):
     """`fill_z` at row ``row`` of a run's rows, without the slip columns, the input's arrays

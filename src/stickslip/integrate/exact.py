@@ -11,7 +11,9 @@ piecewise-polynomial inputs, exact) and DOP853 (``_numerical.py``,
 
 from __future__ import annotations
 
+import threading
 import time
+from collections import OrderedDict
 
 import numpy as np
 
@@ -28,13 +30,18 @@ from .contracts import EXACT_COUNTERS, EXACT_DIAG, ClosedInput, ExactModel
 
 #: the address space the per-mode caches may reserve (level 1: every mode's rows; level 2:
 #: the cached propagators of the modes that pay for them). 3^m modes exist, a run visits a
-#: few hundred; memory is touched only for the slots a run fills
+#: few hundred; memory is touched only for the slots a run fills, and kept for the next run
+#: of the same shape (`workspace`)
 LEVEL1_BYTES = 256e6
 LEVEL2_BYTES = 256e6
 MODE_SLOTS = (64, 1024)
 LEVEL2_SLOTS = (4, 256)
 #: the most memory the output rows may take before a run is refused
 ROWS_BYTES = 4e9
+#: workspaces (the per-mode caches' memory) kept per thread, one per structure shape: a run
+#: reuses the pages the last run of its shape touched instead of faulting in fresh ones
+WORKSPACES = 2
+_LOCAL = threading.local()
 
 
 def solve(system, excitation, treatment, s) -> RunOutput:
@@ -61,17 +68,17 @@ def solve(system, excitation, treatment, s) -> RunOutput:
     _check_grid(system, treatment, s, ki)
     y0 = np.array(s.y0, dtype=float)
     tr = treatment
-    slots, slots2 = cache_slots(em, ci, s.record)
+    ws = workspace(em, ci, s.record, prop == "expm")
     if prop == "expm":
         args = (em, ki, ci)
-        rest = (tr.max_events, s.max_steps, tr.max_chatter, tr.chatter_window, slots, slots2)
+        rest = (tr.max_events, s.max_steps, tr.max_chatter, tr.chatter_window, ws)
         kernel = EL.solve_closed
         integrator = "expm"
     else:
         tab = NU.dop853_tableau()
         hmax = H_RHO / _omega_c(system, ki, s.t0, s.t1)
         args = (em, ki, ci)
-        rest = (tr.max_events, s.max_steps, tr.max_chatter, tr.chatter_window, slots,
+        rest = (tr.max_events, s.max_steps, tr.max_chatter, tr.chatter_window, ws,
                 s.rtol, s.atol, hmax, tab)
         kernel = EL.solve_numerical
         integrator = "dop853"
@@ -108,6 +115,31 @@ def solve(system, excitation, treatment, s) -> RunOutput:
         settings=settings, t_stop=float(run.t_stop), is_event=run.is_event,
         event_t=run.ev_t, event_element=run.ev_j, event_kind=run.ev_k, detail=detail,
     )
+
+
+def workspace(em, ci, record, closed):
+    """The per-mode caches for a run of this shape (`_exact_loop.ExactWorkspace`): the last
+    one made in this thread for the same sizes, or a new one (the `WORKSPACES` most recent
+    shapes are kept). Each run empties it before use, so a result never depends on the run
+    before; what is kept is the memory. Fresh, a vehicle's caches fault in ~10 MB of pages
+    per run: 15-20 % of its solve, spent in the kernel (perf)."""
+    slots, slots2 = cache_slots(em, ci, record)
+    n2 = 2 * em.n
+    nx, N, ne = n2 + 1 + 4 * ci.R, ci.om.size, max(3 * em.m, 1)
+    # the closed-form caches: one slot each for numerical propagation (which does not use them)
+    cslots, slots2 = (slots, slots2) if closed else (1, 1)
+    jrows = JMAX - 1 if (record and closed) else 1
+    key = (em.n, em.m, em.nz, slots, cslots, slots2, nx, N, ne, jrows)
+    spaces = getattr(_LOCAL, "spaces", None)
+    if spaces is None:
+        spaces = _LOCAL.spaces = OrderedDict()
+    ws = spaces.pop(key, None)
+    if ws is None:
+        while len(spaces) >= WORKSPACES:
+            spaces.popitem(last=False)
+        ws = EL.new_workspace(em.n, em.m, em.nz, slots, cslots, slots2, nx, n2, N, ne, jrows)
+    spaces[key] = ws
+    return ws
 
 
 def cache_slots(em, ci, record) -> tuple[int, int]:

@@ -151,7 +151,9 @@ def _solve(kind, em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells, 
     nw = NU.new_workspace(n2, NU.stages(tab), ne_max, tab, em.r)
     # ---- output ---------------------------------------------------------------------------
     nint = max(1, int(math.ceil(span / dt_out - 1e-9))) if record else 1
-    cap = (nint + 1 if record else 2) + 64
+    # room for 256 events' two rows each before the first growth (a growth copies every row:
+    # with 64, the seed's 69 events grew its 10 000 rows once, 2 % of its solve)
+    cap = (nint + 1 if record else 2) + 512
     ts = np.empty(cap)
     ys = np.empty((cap, n2))
     ms = np.empty((cap, mm), np.int8)
@@ -249,7 +251,7 @@ def _solve(kind, em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells, 
         # room for the two event rows and every output row still to come
         need_rows = nrow + 4 + (nint + 1 - kg if record else 2)
         if need_rows >= ts.size:
-            ts, ys, ms, isev = _grow(ts, ys, ms, isev, nrow, need_rows + ts.size // 4 + 8)
+            ts, ys, ms, isev = _grow(ts, ys, ms, isev, nrow, need_rows + ts.size // 2 + 8)
         if record:
             _put_row(ts, ys, ms, isev, nrow, t, y, mode, n2, m, True)
             nrow += 1

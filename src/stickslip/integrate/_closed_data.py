@@ -107,7 +107,8 @@ def mode_closed(slot, em, ci, mc, cc, t_span):
     event function), ``rho`` (a bound of At's spectral radius), the cell length ``hcell`` and
     ``taylor_only`` (a resonant harmonic: no cached propagators)."""
     # every array read out of its tuple once: inside the loops each read was an atomic
-    # reference-count increment and decrement (three quarters of those in a vehicle's solve)
+    # reference-count increment and decrement (with csolve_into's, the vehicle's share of
+    # them fell from 8.4 % to 3.8 % of its solve, perf)
     Acc, Ev, nev, einfo = mc.Acc, mc.Ev, mc.nev, mc.einfo
     Ax, Pi, Br, Ex, Es, Ea, Dr = cc.Ax, cc.Pi, cc.Br, cc.Ex, cc.Es, cc.Ea, cc.Dr
     Aa, AdT, AaT, M2h, M4h, Ah = cc.Aa, cc.AdT, cc.AaT, cc.M2h, cc.M4h, cc.Ah

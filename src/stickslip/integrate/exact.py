@@ -122,7 +122,8 @@ def workspace(em, ci, record, closed):
     one made in this thread for the same sizes, or a new one (the `WORKSPACES` most recent
     shapes are kept). Each run empties it before use, so a result never depends on the run
     before; what is kept is the memory. Fresh, a vehicle's caches fault in ~10 MB of pages
-    per run: 15-20 % of its solve, spent in the kernel (perf)."""
+    per run: 21 % of a solve's perf samples were the kernel's page handling, and kept the
+    solve is 5-9 % faster (the least of alternating runs)."""
     slots, slots2 = cache_slots(em, ci, record)
     n2 = 2 * em.n
     nx, N, ne = n2 + 1 + 4 * ci.R, ci.om.size, max(3 * em.m, 1)

@@ -75,16 +75,13 @@ def new_closed_cache(slots, slots2, nx, n2, N, ne, jrows):
 
 
 @njit(cache=True)
-def reset_closed_cache(cc, filled):
+def reset_closed_cache(cc):
     """Empty the caches for a new run, in place (`new_closed_cache`'s state): no slot owns
-    cached propagators (``l2of`` of the ``filled`` slots the last run used, the pool's owners
-    and stamps); every other entry is written before it is read."""
-    l2of, owner2, used2 = cc.l2of, cc.owner2, cc.used2
-    for q in range(min(filled, l2of.size)):
-        l2of[q] = -1
-    for q in range(owner2.size):
-        owner2[q] = -1
-        used2[q] = 0
+    cached propagators, no propagator has an owner or a stamp; every other entry is written
+    before it is read."""
+    cc.l2of[:] = -1
+    cc.owner2[:] = -1
+    cc.used2[:] = 0
 
 
 @njit(cache=True, inline="always")

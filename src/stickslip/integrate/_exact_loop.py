@@ -143,8 +143,8 @@ def _solve(kind, em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells, 
     span = t1 - t0
     mc = ws.mc
     cc = ws.cc
-    CD.reset_closed_cache(cc, mc.clock[1])
     reset_mode_cache(mc)
+    CD.reset_closed_cache(cc)
     nev, einfo, Acc, Gi = mc.nev, mc.einfo, mc.Acc, mc.Gi  # read once (`_closed.advance`)
     closed = kind == CLOSED
     cw = CL.new_closed_work(nx, N, ne_max, ci.R)

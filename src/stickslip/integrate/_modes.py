@@ -97,16 +97,11 @@ def new_mode_cache(n, m, nz, slots):
 
 @njit(cache=True)
 def reset_mode_cache(mc):
-    """Empty a mode cache for a new run, in place: its table and counters, and the LRU stamps
-    of the slots the last run filled (`new_mode_cache`'s state; the rows are written before
-    they are read)."""
-    used, clock, index = mc.used, mc.clock, mc.index
-    for q in range(min(clock[1], used.size)):
-        used[q] = -1
-    for q in range(clock.size):
-        clock[q] = 0
-    for q in range(index.size):
-        index[q] = -1
+    """Empty a mode cache for a new run, in place: `new_mode_cache`'s table, counters and LRU
+    stamps (the rows are written before they are read)."""
+    mc.used[:] = -1
+    mc.clock[:] = 0
+    mc.index[:] = -1
 
 
 @njit(cache=True, inline="always")

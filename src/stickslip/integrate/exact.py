@@ -130,16 +130,16 @@ def workspace(em, ci, record, closed):
     # the closed-form caches: one slot each for numerical propagation (which does not use them)
     cslots, slots2 = (slots, slots2) if closed else (1, 1)
     jrows = JMAX - 1 if (record and closed) else 1
-    key = (em.n, em.m, em.nz, slots, cslots, slots2, nx, N, ne, jrows)
+    sizes = (em.n, em.m, em.nz, slots, cslots, slots2, nx, n2, N, ne, jrows)
     spaces = getattr(_LOCAL, "spaces", None)
     if spaces is None:
         spaces = _LOCAL.spaces = OrderedDict()
-    ws = spaces.pop(key, None)
+    ws = spaces.pop(sizes, None)  # a workspace is known by the sizes it was made with
     if ws is None:
         while len(spaces) >= WORKSPACES:
             spaces.popitem(last=False)
-        ws = EL.new_workspace(em.n, em.m, em.nz, slots, cslots, slots2, nx, n2, N, ne, jrows)
-    spaces[key] = ws
+        ws = EL.new_workspace(*sizes)
+    spaces[sizes] = ws
     return ws
 
 

@@ -41,8 +41,9 @@ def test_a_worker_killed_mid_batch_is_retried_nothing_lost_nothing_twice(tmp_pat
     journal = tmp_path / "s.nc.journal.jsonl"
     killed = {}
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None, silence_logs=logging.CRITICAL) \
-            as cluster, distributed.Client(cluster) as client:
+                                  dashboard_address=None, silence_logs=logging.CRITICAL,
+                                  scheduler_kwargs={"dashboard_address": ":0"}) \
+            as cluster, distributed.Client(cluster) as client:  # (port: as the sweep's own)
         pids = client.run(os.getpid)  # worker address -> pid
 
         def kill_a_busy_worker():

@@ -131,6 +131,31 @@ def test_dask_local_cluster_equals_local():
         np.testing.assert_array_equal(dask[v].values, local[v].values, err_msg=v)
 
 
+def test_a_dask_sweep_beside_another_cluster_stays_quiet():
+    """With port 8787 taken (another Dask cluster on the machine, e.g. a second sweep), the
+    sweep's LocalCluster neither fails nor warns (distributed's "Port 8787 is already in use"
+    reached the CLI's stderr beside its one-line messages)."""
+    import socket
+    import warnings
+
+    holder = socket.socket()
+    try:
+        holder.bind(("", 8787))
+        holder.listen(1)
+    except OSError:  # already taken by someone else: the condition holds anyway
+        pass
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            ds = seed_sweep(omega_grid(2.0, 5.0, 2), [0.02], ["karnopp"], t_end=0.5,
+                            progress=False, engine=Dask(n_workers=1, processes=False))
+    finally:
+        holder.close()
+    assert (ds.status == "success").all()
+    assert not [w for w in caught if "already in use" in str(w.message)], \
+        [str(w.message) for w in caught]
+
+
 def test_local_processes_equal_in_process():
     om = omega_grid(2.0, 50.0, 4)
     a = seed_sweep(om, [0.02], ["karnopp"], t_end=1.0, engine=Processes(1), progress=False)

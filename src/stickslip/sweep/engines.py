@@ -235,10 +235,14 @@ def _execute_dask(engine: Dask, task, args, batches) -> Iterator[list]:
         client, own = Client(engine.address), True
     else:
         # (CRITICAL: a cluster shut down by a stop logs its workers' lost heartbeats as
-        # errors; a task's own failure still reaches us through its future)
+        # errors; a task's own failure still reaches us through its future.) No dashboard;
+        # the scheduler's HTTP server (health routes) still starts, and on its default port
+        # 8787 a second cluster on the machine -- another sweep -- made it warn on stderr
+        # ("Port 8787 is already in use"): on a free port it does not
         cluster = LocalCluster(n_workers=engine.n_workers or os.cpu_count() or 1,
                                threads_per_worker=1, processes=engine.processes,
-                               dashboard_address=None, silence_logs=logging.CRITICAL)
+                               dashboard_address=None, silence_logs=logging.CRITICAL,
+                               scheduler_kwargs={"dashboard_address": ":0"})
         client, own = Client(cluster), True
     try:
         n = len(batches)

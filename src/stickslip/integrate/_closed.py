@@ -160,7 +160,7 @@ def layout_term(AdT, slot, X, k, f, n, n2, nx, acc, Br, forced, sv, om, h):
     return nrm
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def taylor_vectors(AdT, Br, forced, slot, x0, sv, om, h, X, n, nx, acc):
     """``X[k] = (h^k / k!) At^k x0`` (k = 0, 1, ...; `layout_term`, with a resonant harmonic's
     forcing if ``forced``) until two consecutive terms fall below 1e-17 of the largest;
@@ -356,7 +356,7 @@ def taylor_bound(X, K, nx, xbar):
 # ---------------------------------------------------------------------------------------------
 # entering a mode, rows, the mechanical state
 # ---------------------------------------------------------------------------------------------
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def enter(ci, t, y, slot, ne, nx, n2, Pi, Ex, Es, Dr, Ah, x, sv, ga, da, gtol, za, kz):
     """The closed state at (t, y) in the mode of ``slot``: ``x = [y - Pi s, 1, p]``, and the
     event functions there: value, slope, zero tolerance and at-zero flag ``za`` (1: within
@@ -386,7 +386,7 @@ def enter(ci, t, y, slot, ne, nx, n2, Pi, Ex, Es, Dr, Ah, x, sv, ga, da, gtol, z
         za[e] = 2 if kz[e] else (1 if abs(v) <= gtol[e] else 0)
 
 
-@njit(cache=True, fastmath={"reassoc", "contract"})
+@njit(cache=True, fastmath={"reassoc", "contract"}, _nrt=False)
 def rows_cached(Yr, l2, nj, w, ys, row):
     """``ys[row + j] = Yr[l2, j] . w`` for j < nj (``w = [x, s]`` at the cell start): the
     output rows inside a standard cell, one contiguous dot product per output. Reassociating
@@ -423,7 +423,7 @@ def mechanical(x, sv, Pi, slot, n2, y):
         y[i] = s
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def torn_at_knot(Gz, m, r, bk, coef, t, mode, ul, x, n2, torn):
     """Mark the stuck elements an input's velocity jump at the knot t tears loose: their
     relative velocity jumps by ``Beta_j (u'+ - u'-)`` (the bodies' velocities are continuous),

@@ -73,7 +73,7 @@ def _grow_events(ev_t, ev_j, ev_k, ne, cap):
     return a, b, c
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _put_row(ts, ys, ms, isev, row, t, y, mode, n2, m, ev):
     ts[row] = t
     for i in range(n2):
@@ -101,7 +101,7 @@ EPS = 2.220446049250313e-16
 TOUCH_ULPS = 1e3  # a slope within this many roundings of its terms is zero (a touch)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def normal_slope(em, Acc, slot, j, z):
     """``dN_j/dt`` at z in the mode of ``slot`` (N over q, v, u, u': its rates are v, the
     mode's accelerations, u', u''), and the size of its terms."""

@@ -19,7 +19,7 @@ def stribeck_drop(sl, j, av, fs, fk):
     return 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def learned_magnitude(sl, j, av, s, xr):
     """Element j's learned slip-force magnitude at speed ``av`` (m/s) slipping in direction
     ``s`` (+-1) at relative displacement ``xr`` (m):
@@ -37,7 +37,7 @@ def learned_magnitude(sl, j, av, s, xr):
     return sl[5, j] * acc
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def relative_displacement(R, row, n, r, z):
     """An element's relative displacement ``z_P - z_Q = W q + beta u`` (m) from its relative
     velocity row ``R[row]`` over ``z = [q, v, u, u', u'', ...]`` (whose coefficients on v and

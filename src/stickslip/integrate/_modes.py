@@ -122,7 +122,7 @@ def fill_input(t, om, Om, knots, coef, delays, z, n2):
     z[z.size - 1] = 1.0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def fill_z(t, y, n2, ki, z, em, mode):
     """``z = [y, u, u', u'', (E), 1]`` at time t in ``mode`` (E: `slip_columns`)."""
     for i in range(n2):
@@ -133,7 +133,7 @@ def fill_z(t, y, n2, ki, z, em, mode):
         slip_columns(em, z, mode)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def slip_excess(sl, j, v, N, s, xr):
     """Element j's slip-force excess over its Coulomb level ``mu_k N`` at relative velocity v
     and normal force N (1 for a constant element), slipping in direction s (+-1): Stribeck's
@@ -190,7 +190,7 @@ def _slip_xr(sl, Gz, n, r, j, z):
     return 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def kinetic_force(em, j, z, s):
     """With nonlinear slip laws (``em.vd``): element j's slip-force magnitude at z when it slips
     in direction s -- the ``Lk`` row with its E column taken for that direction (a learned
@@ -225,7 +225,7 @@ def _insert(index, h, s):
     index[i] = s
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def find_slot(mode, m, mc):
     """``(slot, found)``: the slot holding ``mode``, or the one to (re)build it in -- a free
     slot, else the least recently used. A hash table with linear probing finds a mode in O(1)
@@ -385,13 +385,13 @@ def build_mode(mode, em, slot, mc):
     nev[slot] = ne
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def at_rest(em, j, z):
     """Whether element j's relative velocity is zero within rounding at z."""
     return abs(rowdot(em.Gz, j, z)) <= TOL_ULPS * EPS * rowscale(em.Gz, j, z)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def select_modes(z, mode_old, fired, em, mode_new, fb, ib, Gw, Fw, aw):
     """The modes after an event (or at the start), decided jointly.
 
@@ -492,7 +492,7 @@ def select_modes(z, mode_old, fired, em, mode_new, fb, ib, Gw, Fw, aw):
     return nsolve
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def project(z, slot, mode, em, Gi, gw):
     """Put the state exactly on the stick manifold: ``v -= M^-1 Wf_S G_SS^-1 g_S`` (the
     smallest change in the kinetic metric; g_S is at rounding level after a located event).
@@ -521,7 +521,7 @@ def project(z, slot, mode, em, Gi, gw):
     return big
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def fired_flag(etype):
     """The per-element flag for an event function of type ``etype`` that fired."""
     if etype == EV_ZERO:

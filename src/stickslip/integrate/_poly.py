@@ -59,20 +59,30 @@ def curvature_bound(c, off, K, hi):
 @njit(cache=True)
 def _refine(c, off, K, lo, hi):
     """A root of Q in ``[lo, hi]`` given ``Q(lo) > 0 >= Q(hi)``: safeguarded Newton, to a
-    bracket of a few ulps of the cell fraction. Returns a point where ``Q <= 0``."""
+    bracket of a few ulps of the cell fraction. Returns a point where ``Q <= 0``.
+
+    Newton converges from one side, so the bracket's other end would stay where it was: once
+    the Newton step falls below the bracket tolerance, the next point is a tolerance across
+    (doubling if rounding noise keeps it on the same side), which closes the bracket in one or
+    two evaluations instead of the ~45 bisections it would take from the far end."""
     flo = pval(c, off, K, lo)
     fhi = pval(c, off, K, hi)
     s = lo + (hi - lo) * flo / (flo - fhi) if flo != fhi else 0.5 * (lo + hi)
+    nudge = 1.0
     for _ in range(200):
         f = pval(c, off, K, s)
         if f <= 0.0:
             hi = s
         else:
             lo = s
-        if hi - lo <= 4e-16 * max(1.0, hi):
+        tol = 4e-16 * max(1.0, hi)
+        if hi - lo <= tol:
             break
         d = pder(c, off, K, s)
         sn = s - f / d if d != 0.0 else 0.5 * (lo + hi)
+        if abs(sn - s) < 0.5 * tol:
+            sn = s + nudge * tol if f > 0.0 else s - nudge * tol
+            nudge *= 2.0
         if not (lo < sn < hi):
             sn = 0.5 * (lo + hi)
         s = sn

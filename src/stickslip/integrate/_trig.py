@@ -60,7 +60,7 @@ def sin_cos(x):
     return math.sin(x), math.cos(x)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def harmonics_at(om, t, s):
     """``s[2k] = sin(om[k] t)``, ``s[2k + 1] = cos(om[k] t)`` for every harmonic."""
     big = 0.0

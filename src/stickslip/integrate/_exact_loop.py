@@ -87,7 +87,8 @@ def _put_row(ts, ys, ms, isev, row, t, y, mode, n2, m, ev):
 def solve_closed(em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells, max_chatter,
                  chatter_window, ws):
     return _solve(CLOSED, em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells,
-                  max_chatter, chatter_window, ws, 0.0, 0.0, 0.0, NU.empty_tableau())
+                  max_chatter, chatter_window, ws, 0.0, np.zeros(2 * em.n), 0.0,
+                  NU.empty_tableau())  # (the numerical propagator's settings: not used)
 
 
 @njit(cache=True)
@@ -129,6 +130,183 @@ def normal_slope(em, Acc, slot, j, z):
     return d, sc
 
 
+# what `_events` returns for: the end (or a failure), or work that allocates, done by its caller
+DONE, GROW_ROWS, GROW_EVENTS, BUILD, LEVEL2 = 0, 1, 2, 3, 4
+# the loop's scalars in ``si``; ``sf`` holds t and the last selection's instant
+I_STATUS, I_SLOT, I_NROW, I_KG, I_NEV, I_CHATTER, I_RESUME, I_PENDING = 0, 1, 2, 3, 4, 5, 6, 7
+
+
+@njit(cache=True, inline="always")
+def _committed(em, mc, slot, mode, mode_prev, fired, z, y, Gi, gw, diag, ts, ys, ms, isev, nrow,
+               n2, m, t, record, kz):
+    """After a switch, in the new mode's slot: the state projected onto its stick constraints,
+    the event's second row, the restart's known roots. Returns the row count."""
+    diag[0] = max(diag[0], project(z, slot, mode, em, Gi, gw))
+    for i in range(n2):
+        y[i] = z[i]
+    if record:
+        _put_row(ts, ys, ms, isev, nrow, t, y, mode, n2, m, True)
+        nrow += 1
+    _known_roots(em, mc, slot, mode, mode_prev, fired, z, kz)
+    return nrow
+
+
+@njit(cache=True, inline="always")
+def _known_roots(em, mc, slot, mode, mode_prev, fired, z, kz):
+    """The relative velocity of an element that just broke away or reversed starts at zero:
+    its root here is known (deflated, not found again) -- unless an input's velocity jump drove
+    it through rest (it then starts away from zero), or it touched down from lift-off while
+    moving (its velocity is then whatever it is: deflating it made a false "comes to rest" root
+    where the velocity came back to its touchdown value)."""
+    einfo = mc.einfo
+    for e in range(mc.nev[slot]):
+        j = einfo[slot, e, 0]
+        kz[e] = (einfo[slot, e, 1] == EV_ZERO and mode[j] != mode_prev[j]
+                 and (mode_prev[j] == STICK or fired[j] != FIRED_NONE)
+                 and fired[j] != FIRED_TORN
+                 and (mode_prev[j] != LIFTED or at_rest(em, j, z)))
+
+
+@njit(cache=True, _nrt=False)
+def _events(em, ki, ci, t0, t1, dt_out, record, max_events, max_cells, max_chatter,
+            chatter_window, mc, cc, cw, nw, rtol, atol, hmax, tab, closed, nint, ts, ys, ms,
+            isev, ev_t, ev_j, ev_k, counters, diag, z, y, za, kz, fire, torn, fb, ib, Gw, Fw,
+            aw, gw, mode, mode_new, mode_prev, fired, si, sf):
+    """The event loop: advance to the next event, decide the modes there jointly, commit,
+    restart -- until the end or a failure (`DONE`), or until it needs work that allocates: its
+    arrays grown (`GROW_ROWS`, `GROW_EVENTS`), a new mode's slot built (`BUILD`, the switch
+    then committed when it is called again), a mode's cached propagators built (`LEVEL2`). The
+    caller does that and calls again. It is compiled without reference counting (so are its
+    callees: numba compiles them with its flags): with it, each pass's reads of the models'
+    arrays out of their tuples cost two atomic operations each (11 % of the seed's solve)."""
+    m = em.m
+    n2 = 2 * em.n
+    nev, einfo, Acc, Gi = mc.nev, mc.einfo, mc.Acc, mc.Gi
+    status = si[I_STATUS]
+    slot = si[I_SLOT]
+    nrow = si[I_NROW]
+    kg = si[I_KG]
+    n_events = si[I_NEV]
+    chatter = si[I_CHATTER]
+    resume = si[I_RESUME] != 0
+    t = sf[0]
+    t_last = sf[1]
+    grow = DONE
+    over = False
+    if si[I_PENDING] != 0:  # a switch into a slot the caller has just built
+        si[I_PENDING] = 0
+        nrow = _committed(em, mc, slot, mode, mode_prev, fired, z, y, Gi, gw, diag, ts, ys, ms,
+                          isev, nrow, n2, m, t, record, kz)
+        over = t >= t1
+    while status == SUCCESS and not over:
+        # room for every row this pass may write (the grid rows still to come and the event's
+        # two) and for its switches: else back to the caller, which grows the arrays
+        if nrow + 4 + (nint + 1 - kg if record else 2) >= ts.size:
+            grow = GROW_ROWS
+            break
+        if n_events + m > ev_t.size:
+            grow = GROW_EVENTS
+            break
+        # ---- advance to the next event (or the end) ----------------------------------------
+        ne = nev[slot]
+        if closed:
+            res = CL.advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode,
+                             slot, ne, einfo, cc, cw, za, kz, fire, torn, ts, ys, ms, isev,
+                             nrow, kg, counters, resume)
+        else:
+            res = NU.advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode,
+                             slot, ne, mc, rtol, atol, hmax, tab, nw, z, za, kz, fire, torn, ts,
+                             ys, ms, isev, nrow, kg, counters)
+        st, t, nrow, kg, have_event = res
+        resume = closed and st == CL.LEVEL2
+        if resume:  # the mode's cached propagators: built by the caller, then resumed
+            grow = LEVEL2
+            break
+        if st != SUCCESS:
+            status = st
+            break
+        if not have_event:
+            break
+        # ---- an event at t: which elements, then the joint decision --------------------------
+        for j in range(m):
+            fired[j] = FIRED_NONE
+        for e in range(ne):
+            if fire[e]:
+                fired[einfo[slot, e, 0]] = fired_flag(einfo[slot, e, 1])
+        for j in range(m):
+            # torn loose (or reversed) by an input's velocity jump: decided from its velocity
+            if torn[j]:
+                fired[j] = FIRED_TORN
+            torn[j] = False
+        if record:
+            _put_row(ts, ys, ms, isev, nrow, t, y, mode, n2, m, True)
+            nrow += 1
+        fill_z(t, y, n2, ki, z, em, mode)
+        # a normal force that only touches zero is no lift-off, and one that only touches
+        # zero from below no re-contact: judged by its slope in the mode before the event
+        for j in range(m):
+            if fired[j] == FIRED_LIFT or fired[j] == FIRED_CONTACT:
+                dn, sc = normal_slope(em, Acc, slot, j, z)
+                if (fired[j] == FIRED_LIFT and dn >= -TOUCH_ULPS * EPS * sc) or (
+                        fired[j] == FIRED_CONTACT and dn <= TOUCH_ULPS * EPS * sc):
+                    fired[j] = FIRED_NONE
+        if select_modes(z, mode, fired, em, mode_new, fb, ib, Gw, Fw, aw) < 0:
+            status = BOX_FAILED
+            break
+        counters[C_SEL] += 1
+        # Zeno / chattering: mode selections piling up at one instant
+        if t - t_last <= chatter_window * max(1.0, abs(t)):
+            chatter += 1
+        else:
+            chatter = 0
+        t_last = t
+        if chatter >= max_chatter:
+            status = CHATTERING
+            break
+        nswitch = 0
+        for j in range(m):
+            mode_prev[j] = mode[j]
+            if mode_new[j] != mode[j]:
+                nswitch += 1
+        if n_events + nswitch > max_events:
+            status = MAX_EVENTS
+            break
+        for j in range(m):
+            if mode_new[j] != mode[j]:
+                ev_t[n_events] = t
+                ev_j[n_events] = j
+                ev_k[n_events] = (EVENT_STICK if mode_new[j] == STICK else
+                                  EVENT_LIFT if mode_new[j] == LIFTED else EVENT_SLIP)
+                n_events += 1
+                mode[j] = mode_new[j]
+        if nswitch > 0:
+            slot, found = find_slot(mode, m, mc)
+            if not found:
+                counters[C_MISSES] += 1
+                si[I_PENDING] = 1
+                grow = BUILD
+                break
+            counters[C_HITS] += 1
+            nrow = _committed(em, mc, slot, mode, mode_prev, fired, z, y, Gi, gw, diag, ts, ys,
+                              ms, isev, nrow, n2, m, t, record, kz)
+        else:
+            if record:
+                nrow -= 1  # nothing switched (a grazing contact): the row before is no event row
+            _known_roots(em, mc, slot, mode, mode_prev, fired, z, kz)
+        if t >= t1:
+            break
+    si[I_STATUS] = status
+    si[I_SLOT] = slot
+    si[I_NROW] = nrow
+    si[I_KG] = kg
+    si[I_NEV] = n_events
+    si[I_CHATTER] = chatter
+    si[I_RESUME] = 1 if resume else 0
+    sf[0] = t
+    sf[1] = t_last
+    return grow
+
+
 @njit(cache=True, inline="always")
 def _solve(kind, em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells, max_chatter,
            chatter_window, ws, rtol, atol, hmax, tab):
@@ -145,7 +323,7 @@ def _solve(kind, em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells, 
     cc = ws.cc
     reset_mode_cache(mc)
     CD.reset_closed_cache(cc)
-    nev, einfo, Acc, Gi = mc.nev, mc.einfo, mc.Acc, mc.Gi  # read once (`_closed.advance`)
+    nev, einfo, Gi = mc.nev, mc.einfo, mc.Gi
     closed = kind == CLOSED
     cw = CL.new_closed_work(nx, N, ne_max, ci.R)
     nw = NU.new_workspace(n2, NU.stages(tab), ne_max, tab, em.r)
@@ -208,125 +386,39 @@ def _solve(kind, em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells, 
         j = einfo[slot, e, 0]
         kz[e] = einfo[slot, e, 1] == EV_ZERO and at_rest(em, j, z)
     _put_row(ts, ys, ms, isev, 0, t, y, mode, n2, m, False)
-    nrow = 1
-    kg = 1  # the next output row
-    n_events = 0
-    chatter = 0
-    t_last = -np.inf
-    resume = False
-    while status == SUCCESS:
-        # ---- advance to the next event (or the end) ----------------------------------------
-        ne = nev[slot]
-        if closed:
-            res = CL.advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode,
-                             slot, ne, einfo, cc, cw, za, kz, fire, torn, ts, ys, ms, isev,
-                             nrow, kg, counters, resume)
-        else:
-            res = NU.advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode,
-                             slot, ne, mc, rtol, atol, hmax, tab, nw, z, za, kz, fire, torn, ts,
-                             ys, ms, isev, nrow, kg, counters)
-        st, t, nrow, kg, have_event = res
-        resume = closed and st == CL.LEVEL2
-        if resume:  # the mode's cached propagators, built here (advance allocates nothing)
+    # the loop's scalars, carried across its calls (it returns to have its arrays grown)
+    si = np.array([status, slot, 1, 1, 0, 0, 0, 0], np.int64)  # nrow 1, next grid row 1
+    sf = np.array([t, -np.inf])
+    while True:
+        grow = _events(em, ki, ci, t0, t1, dt_out, record, max_events, max_cells, max_chatter,
+                       chatter_window, mc, cc, cw, nw, rtol, atol, hmax, tab, closed, nint,
+                       ts, ys, ms, isev, ev_t, ev_j, ev_k, counters, diag, z, y, za, kz,
+                       fire, torn, fb, ib, Gw, Fw, aw, gw, mode, mode_new, mode_prev, fired,
+                       si, sf)
+        if grow == GROW_ROWS:
+            nrow = si[I_NROW]
+            need = nrow + 4 + (nint + 1 - si[I_KG] if record else 2)
+            ts, ys, ms, isev = _grow(ts, ys, ms, isev, nrow, need + ts.size // 2 + 8)
+        elif grow == GROW_EVENTS:
+            ev_t, ev_j, ev_k = _grow_events(ev_t, ev_j, ev_k, si[I_NEV],
+                                            max(2 * ev_t.size, si[I_NEV] + 2 * mm))
+        elif grow == BUILD:
+            slot = si[I_SLOT]
+            build_mode(mode, em, slot, mc)
+            counters[C_BUILDS] += 1
+            if closed:
+                CD.mode_closed(slot, em, ci, mc, cc, span)
+        elif grow == LEVEL2:
+            slot = si[I_SLOT]
             l2 = cc.l2of[slot]
             CD.mode_level2(slot, l2, nx, n2, N, dt_out, cc.J2[l2], cc.hc2[l2], ci.om, cc)
             counters[C_PROP] += 1
-            continue
-        if st != SUCCESS:
-            status = st
-            break
-        if not have_event:
-            break
-        # ---- an event at t: which elements, then the joint decision --------------------------
-        for j in range(m):
-            fired[j] = FIRED_NONE
-        for e in range(ne):
-            if fire[e]:
-                fired[einfo[slot, e, 0]] = fired_flag(einfo[slot, e, 1])
-        for j in range(m):
-            # torn loose (or reversed) by an input's velocity jump: decided from its velocity
-            if torn[j]:
-                fired[j] = FIRED_TORN
-            torn[j] = False
-        # room for the two event rows and every output row still to come
-        need_rows = nrow + 4 + (nint + 1 - kg if record else 2)
-        if need_rows >= ts.size:
-            ts, ys, ms, isev = _grow(ts, ys, ms, isev, nrow, need_rows + ts.size // 2 + 8)
-        if record:
-            _put_row(ts, ys, ms, isev, nrow, t, y, mode, n2, m, True)
-            nrow += 1
-        fill_z(t, y, n2, ki, z, em, mode)
-        # a normal force that only touches zero is no lift-off, and one that only touches
-        # zero from below no re-contact: judged by its slope in the mode before the event
-        for j in range(m):
-            if fired[j] == FIRED_LIFT or fired[j] == FIRED_CONTACT:
-                dn, sc = normal_slope(em, Acc, slot, j, z)
-                if (fired[j] == FIRED_LIFT and dn >= -TOUCH_ULPS * EPS * sc) or (
-                        fired[j] == FIRED_CONTACT and dn <= TOUCH_ULPS * EPS * sc):
-                    fired[j] = FIRED_NONE
-        if select_modes(z, mode, fired, em, mode_new, fb, ib, Gw, Fw, aw) < 0:
-            status = BOX_FAILED
-            break
-        counters[C_SEL] += 1
-        # Zeno / chattering: mode selections piling up at one instant
-        if t - t_last <= chatter_window * max(1.0, abs(t)):
-            chatter += 1
         else:
-            chatter = 0
-        t_last = t
-        if chatter >= max_chatter:
-            status = CHATTERING
             break
-        nswitch = 0
-        for j in range(m):
-            mode_prev[j] = mode[j]
-            if mode_new[j] != mode[j]:
-                nswitch += 1
-        if n_events + nswitch > max_events:
-            status = MAX_EVENTS
-            break
-        for j in range(m):
-            if mode_new[j] != mode[j]:
-                if n_events == ecap:
-                    ecap *= 2
-                    ev_t, ev_j, ev_k = _grow_events(ev_t, ev_j, ev_k, n_events, ecap)
-                ev_t[n_events] = t
-                ev_j[n_events] = j
-                ev_k[n_events] = (EVENT_STICK if mode_new[j] == STICK else
-                                  EVENT_LIFT if mode_new[j] == LIFTED else EVENT_SLIP)
-                n_events += 1
-                mode[j] = mode_new[j]
-        if nswitch > 0:
-            slot, found = find_slot(mode, m, mc)
-            if found:
-                counters[C_HITS] += 1
-            else:
-                counters[C_MISSES] += 1
-                build_mode(mode, em, slot, mc)
-                counters[C_BUILDS] += 1
-                if closed:
-                    CD.mode_closed(slot, em, ci, mc, cc, span)
-            diag[0] = max(diag[0], project(z, slot, mode, em, Gi, gw))
-            for i in range(n2):
-                y[i] = z[i]
-            if record:
-                _put_row(ts, ys, ms, isev, nrow, t, y, mode, n2, m, True)
-                nrow += 1
-        elif record:
-            nrow -= 1  # nothing switched (a grazing contact): the row before is not an event row
-        # the relative velocity of an element that just broke away or reversed starts at zero:
-        # its root here is known (deflated, not found again) -- unless an input's velocity jump
-        # drove it through rest (it then starts away from zero), or it touched down from
-        # lift-off while moving (its velocity is then whatever it is: deflating it made a
-        # false "comes to rest" root where the velocity came back to its touchdown value)
-        for e in range(nev[slot]):
-            j = einfo[slot, e, 0]
-            kz[e] = (einfo[slot, e, 1] == EV_ZERO and mode[j] != mode_prev[j]
-                     and (mode_prev[j] == STICK or fired[j] != FIRED_NONE)
-                     and fired[j] != FIRED_TORN
-                     and (mode_prev[j] != LIFTED or at_rest(em, j, z)))
-        if t >= t1:
-            break
+    status = si[I_STATUS]
+    nrow = si[I_NROW]
+    n_events = si[I_NEV]
+    t = sf[0]
     if not record and (nrow < 2 or ts[nrow - 1] != t):
         _put_row(ts, ys, ms, isev, nrow, t, y, mode, n2, m, False)
         nrow += 1

@@ -46,7 +46,12 @@ ClosedCache = namedtuple("ClosedCache", [
     "Ax", "Aa", "Pi", "Br", "Ex", "Es", "Ea", "Dr", "M2h", "M4h", "Ah", "rho", "wmax", "hcell",
     "taylor_only",
     "spent", "l2of", "owner2", "used2", "Ec", "Bc", "Yr", "rotc", "rots", "J2", "hc2",
-    "AdT", "AaT"])
+    "AdT", "AaT", "pfp", "wforce", "dfp", "dslot", "dnext"])
+
+#: ``pfp``/``wforce``: each slot's forcing fingerprint (`_forcing_print`) and the highest
+#: frequency that forces it; ``dfp``/``dslot``/``dnext``: a ring of the last `DONORS` slots whose
+#: particular solutions were computed (not copied), by fingerprint (`_forcing_donor`)
+DONORS = 64
 
 #: the closed state's layout: ``x = [q, v, 1, P_0, P_1, ...]``, ``P_c`` channel c's polynomial
 #: generator (its value and first three derivatives). Of At's rows only those of v are dense,
@@ -71,7 +76,8 @@ def new_closed_cache(slots, slots2, nx, n2, N, ne, jrows):
         e((slots2, nx, nx)), e((slots2, nx, nx)),
         e((slots2, jrows, n2, nx + 2 * N)), e((slots2, N)),
         e((slots2, N)), np.zeros(slots2, np.int64), np.zeros(slots2),
-        e((slots, n2 + 1 + 3 * R, n2 // 2)), e((slots, n2 + 1 + 3 * R, n2 // 2)))
+        e((slots, n2 + 1 + 3 * R, n2 // 2)), e((slots, n2 + 1 + 3 * R, n2 // 2)),
+        e(slots), e(slots), e(DONORS), np.full(DONORS, -1, np.int64), np.zeros(1, np.int64))
 
 
 @njit(cache=True)
@@ -82,6 +88,45 @@ def reset_closed_cache(cc):
     cc.l2of[:] = -1
     cc.owner2[:] = -1
     cc.used2[:] = 0
+    cc.dslot[:] = -1
+    cc.dnext[0] = 0
+
+
+@njit(cache=True, inline="always")
+def _forcing_print(Acc, slot, n, n2, U, r):
+    """A fingerprint of what the harmonics' particular solutions depend on: the mode's rows of
+    the accelerations over q, v (the matrix of each solve) and over u, u', u'' (its right-hand
+    sides). Equal rows give the equal number; `_forcing_donor` confirms a match row by row."""
+    f = 0.0
+    for i in range(n):
+        for k in range(n2):
+            f = f * 1.0000001192092896 + Acc[slot, i, k]
+        for k in range(U, U + 3 * r):
+            f = f * 1.0000001192092896 + Acc[slot, i, k]
+    return f
+
+
+@njit(cache=True, inline="always")
+def _forcing_donor(cc, Acc, slot, f, n, n2, U, r):
+    """A slot of this run whose particular solutions were computed from rows equal, entry for
+    entry, to those of ``slot`` (so its Pi, Br and resonance are what ``slot``'s would be, to
+    the bit), or -1. Modes that differ only in the direction of slip of constant-limit
+    elements have equal rows (the slip forces are constants): of the vehicle's 196 modes, 64
+    row sets."""
+    dfp, dslot, pfp = cc.dfp, cc.dslot, cc.pfp
+    for q in range(dfp.size):
+        d = dslot[q]
+        if d < 0 or d == slot or dfp[q] != f or pfp[d] != f:
+            continue
+        same = True
+        for i in range(n):
+            for k in range(n2):
+                same = same and Acc[d, i, k] == Acc[slot, i, k]
+            for k in range(U, U + 3 * r):
+                same = same and Acc[d, i, k] == Acc[slot, i, k]
+        if same:
+            return d
+    return -1
 
 
 @njit(cache=True, inline="always")
@@ -91,6 +136,59 @@ def _limit_pair(load, einfo, slot, e):
     constant limit only; a load-dependent one moves with the state)."""
     return e > 0 and einfo[slot, e, 1] == -1 and einfo[slot, e - 1, 1] == 1 and \
         einfo[slot, e, 0] == einfo[slot, e - 1, 0] and load[einfo[slot, e, 0]] == 0
+
+
+@njit(cache=True, inline="always")
+def _particular(slot, Acc, Om, om, n, n2, r, U, N, Pi, Br, cc):
+    """The harmonics' particular solutions of the mode in ``slot`` (``Pi``), the resonant ones'
+    forcing (``Br``), whether there is one (``taylor_only``) and the highest frequency that
+    forces the mode (``wforce``): one n x n complex solve per harmonic."""
+    D = np.empty((n, n), np.complex128)
+    p = np.empty(n, np.complex128)
+    resonant = False
+    wmax = 0.0
+    for k in range(N):
+        w = om[k]
+        for i in range(n):
+            for j in range(n):
+                D[i, j] = -Acc[slot, i, j] - 1j * w * Acc[slot, i, n + j]
+            D[i, i] -= w * w
+        amp = 0.0
+        for i in range(n):
+            sr = 0.0
+            si = 0.0
+            for j in range(3 * r):
+                a = Acc[slot, i, U + j]
+                sr += a * Om[j, 2 * k + 1]  # b = (cos column) - i (sin column)
+                si -= a * Om[j, 2 * k]
+            p[i] = sr + 1j * si
+            amp = max(amp, abs(sr) + abs(si))
+        if amp > 0.0:
+            wmax = max(wmax, w)
+        for i in range(n2):
+            Br[slot, i, 2 * k] = 0.0
+            Br[slot, i, 2 * k + 1] = 0.0
+        # Re(b e^{iwt}) = Re b cos - Im b sin: kept as forcing if the solve is singular
+        for i in range(n):
+            Br[slot, n + i, 2 * k] = -p[i].imag
+            Br[slot, n + i, 2 * k + 1] = p[i].real
+        rc = csolve_into(D, p)
+        if rc < RES_RCOND and amp > 0.0:
+            resonant = True
+            for i in range(n2):
+                Pi[slot, i, 2 * k] = 0.0
+                Pi[slot, i, 2 * k + 1] = 0.0
+        else:
+            for i in range(n):
+                pv = 1j * w * p[i]
+                Pi[slot, i, 2 * k] = -p[i].imag
+                Pi[slot, i, 2 * k + 1] = p[i].real
+                Pi[slot, n + i, 2 * k] = -pv.imag
+                Pi[slot, n + i, 2 * k + 1] = pv.real
+                Br[slot, n + i, 2 * k] = 0.0
+                Br[slot, n + i, 2 * k + 1] = 0.0
+    cc.taylor_only[slot] = resonant
+    cc.wforce[slot] = wmax
 
 
 @njit(cache=True)
@@ -147,52 +245,25 @@ def mode_closed(slot, em, ci, mc, cc, t_span):
             AdT[slot, c, i] = Ax[slot, n + i, col]
             AaT[slot, c, i] = abs(Ax[slot, n + i, col])
         c += 1
-    # particular solutions of the harmonics: P = [p, i w p], (-w^2 I - i w Av - Aq) p = b
-    D = np.empty((n, n), np.complex128)
-    p = np.empty(n, np.complex128)
-    resonant = False
-    wmax = 0.0
-    for k in range(N):
-        w = om[k]
-        for i in range(n):
-            for j in range(n):
-                D[i, j] = -Acc[slot, i, j] - 1j * w * Acc[slot, i, n + j]
-            D[i, i] -= w * w
-        amp = 0.0
-        for i in range(n):
-            sr = 0.0
-            si = 0.0
-            for j in range(3 * r):
-                a = Acc[slot, i, U + j]
-                sr += a * Om[j, 2 * k + 1]  # b = (cos column) - i (sin column)
-                si -= a * Om[j, 2 * k]
-            p[i] = sr + 1j * si
-            amp = max(amp, abs(sr) + abs(si))
-        if amp > 0.0:
-            wmax = max(wmax, w)
+    # particular solutions of the harmonics: P = [p, i w p], (-w^2 I - i w Av - Aq) p = b --
+    # copied from a slot with the same rows if there is one
+    fp = _forcing_print(Acc, slot, n, n2, U, r)
+    donor = _forcing_donor(cc, Acc, slot, fp, n, n2, U, r)
+    if donor >= 0:
         for i in range(n2):
-            Br[slot, i, 2 * k] = 0.0
-            Br[slot, i, 2 * k + 1] = 0.0
-        # Re(b e^{iwt}) = Re b cos - Im b sin: kept as forcing if the solve is singular
-        for i in range(n):
-            Br[slot, n + i, 2 * k] = -p[i].imag
-            Br[slot, n + i, 2 * k + 1] = p[i].real
-        rc = csolve_into(D, p)
-        if rc < RES_RCOND and amp > 0.0:
-            resonant = True
-            for i in range(n2):
-                Pi[slot, i, 2 * k] = 0.0
-                Pi[slot, i, 2 * k + 1] = 0.0
-        else:
-            for i in range(n):
-                pv = 1j * w * p[i]
-                Pi[slot, i, 2 * k] = -p[i].imag
-                Pi[slot, i, 2 * k + 1] = p[i].real
-                Pi[slot, n + i, 2 * k] = -pv.imag
-                Pi[slot, n + i, 2 * k + 1] = pv.real
-                Br[slot, n + i, 2 * k] = 0.0
-                Br[slot, n + i, 2 * k + 1] = 0.0
-    cc.taylor_only[slot] = resonant
+            for c in range(2 * N):
+                Pi[slot, i, c] = Pi[donor, i, c]
+                Br[slot, i, c] = Br[donor, i, c]
+        cc.taylor_only[slot] = cc.taylor_only[donor]
+        cc.wforce[slot] = cc.wforce[donor]
+    else:
+        _particular(slot, Acc, Om, om, n, n2, r, U, N, Pi, Br, cc)
+        q = cc.dnext[0]
+        cc.dfp[q] = fp
+        cc.dslot[q] = slot
+        cc.dnext[0] = (q + 1) % cc.dfp.size
+    cc.pfp[slot] = fp
+    wmax = cc.wforce[slot]
     # event rows over x and over s
     ne = nev[slot]
     for e in range(ne):

@@ -1,13 +1,15 @@
 """The one event loop of the exact treatment (compiled): advance, locate, select, commit.
 
-``_solve(kind, ...)`` owns the events, the mode changes, the Zeno guard and the output; the
+``_events`` owns the events, the mode changes, the Zeno guard and the output; the
 propagator -- closed form (`_closed`, harmonic and piecewise-polynomial inputs) or DOP853
 (`_numerical`, the cross-check) -- is its one pluggable part: from ``(t, y, mode)`` it advances
 until the first event function can reach zero (or the end), writing the output rows on the way,
 and reports the state there and which functions fire. The loop then decides the new modes
 jointly (`_modes.select_modes`), records the switches, projects the state onto the new stick
-constraints and restarts the propagator. ``kind`` is a compile-time constant of the two entry
-points `solve_closed` and `solve_numerical`.
+constraints and restarts the propagator. It allocates nothing (no reference counting); what
+allocates -- the start, growing the output, building a mode -- is ``_solve``'s, which calls it
+until it is done. ``kind`` is a compile-time constant of the two entry points `solve_closed`
+and `solve_numerical`.
 """
 
 from __future__ import annotations

@@ -46,11 +46,11 @@ ClosedCache = namedtuple("ClosedCache", [
     "Ax", "Aa", "Pi", "Br", "Ex", "Es", "Ea", "Dr", "M2h", "M4h", "Ah", "rho", "wmax", "hcell",
     "taylor_only",
     "spent", "l2of", "owner2", "used2", "Ec", "Bc", "Yr", "rotc", "rots", "J2", "hc2",
-    "AdT", "AaT", "pfp", "wforce", "dfp", "dslot", "dnext"])
+    "AdT", "AaT", "pfp", "wforce", "dslot", "dnext"])
 
 #: ``pfp``/``wforce``: each slot's forcing fingerprint (`_forcing_print`) and the highest
-#: frequency that forces it; ``dfp``/``dslot``/``dnext``: a ring of the last `DONORS` slots whose
-#: particular solutions were computed (not copied), by fingerprint (`_forcing_donor`)
+#: frequency that forces it; ``dslot``/``dnext``: a ring of the last `DONORS` slots whose
+#: particular solutions were computed (not copied), looked up by their ``pfp`` (`_forcing_donor`)
 DONORS = 64
 
 #: the closed state's layout: ``x = [q, v, 1, P_0, P_1, ...]``, ``P_c`` channel c's polynomial
@@ -77,7 +77,7 @@ def new_closed_cache(slots, slots2, nx, n2, N, ne, jrows):
         e((slots2, jrows, n2, nx + 2 * N)), e((slots2, N)),
         e((slots2, N)), np.zeros(slots2, np.int64), np.zeros(slots2),
         e((slots, n2 + 1 + 3 * R, n2 // 2)), e((slots, n2 + 1 + 3 * R, n2 // 2)),
-        e(slots), e(slots), e(DONORS), np.full(DONORS, -1, np.int64), np.zeros(1, np.int64))
+        e(slots), e(slots), np.full(DONORS, -1, np.int64), np.zeros(1, np.int64))
 
 
 @njit(cache=True)
@@ -107,24 +107,30 @@ def _forcing_print(Acc, slot, n, n2, U, r):
 
 
 @njit(cache=True, inline="always")
+def _same_rows(Acc, a, b, n, n2, U, r):
+    """Whether slots a and b have equal rows over q, v and u, u', u'' (`_forcing_print`'s)."""
+    for i in range(n):
+        for k in range(n2):
+            if Acc[a, i, k] != Acc[b, i, k]:
+                return False
+        for k in range(U, U + 3 * r):
+            if Acc[a, i, k] != Acc[b, i, k]:
+                return False
+    return True
+
+
+@njit(cache=True, inline="always")
 def _forcing_donor(cc, Acc, slot, f, n, n2, U, r):
     """A slot of this run whose particular solutions were computed from rows equal, entry for
     entry, to those of ``slot`` (so its Pi, Br and resonance are what ``slot``'s would be, to
     the bit), or -1. Modes that differ only in the direction of slip of constant-limit
     elements have equal rows (the slip forces are constants): of the vehicle's 196 modes, 64
     row sets."""
-    dfp, dslot, pfp = cc.dfp, cc.dslot, cc.pfp
-    for q in range(dfp.size):
+    dslot, pfp = cc.dslot, cc.pfp
+    for q in range(dslot.size):
         d = dslot[q]
-        if d < 0 or d == slot or dfp[q] != f or pfp[d] != f:
-            continue
-        same = True
-        for i in range(n):
-            for k in range(n2):
-                same = same and Acc[d, i, k] == Acc[slot, i, k]
-            for k in range(U, U + 3 * r):
-                same = same and Acc[d, i, k] == Acc[slot, i, k]
-        if same:
+        # (a slot rebuilt since it entered the ring is judged by what it holds now)
+        if d >= 0 and d != slot and pfp[d] == f and _same_rows(Acc, d, slot, n, n2, U, r):
             return d
     return -1
 
@@ -259,9 +265,8 @@ def mode_closed(slot, em, ci, mc, cc, t_span):
     else:
         _particular(slot, Acc, Om, om, n, n2, r, U, N, Pi, Br, cc)
         q = cc.dnext[0]
-        cc.dfp[q] = fp
         cc.dslot[q] = slot
-        cc.dnext[0] = (q + 1) % cc.dfp.size
+        cc.dnext[0] = (q + 1) % DONORS
     cc.pfp[slot] = fp
     wmax = cc.wforce[slot]
     # event rows over x and over s

@@ -49,10 +49,12 @@ CLEAR_ULPS = 6.4e4  # a slope beyond 1e3 times that is clearly nonzero
 #: their magnitudes, polynomial coefficients and scales, the root stack, event values and slopes
 #: at the cell ends, zero tolerances, the bound of |x| over a cell, the row vector, three
 #: per-harmonic scratch rows (values, slopes, powers), each channel's slope before a knot and
-#: each harmonic's turn over one output interval (cos, sin)
+#: each harmonic's turn over one output interval (cos, sin), and the instant whose harmonics
+#: ``sb`` holds as `set_harmonics` computes them (NaN if none: an event's, reused by the loop's
+#: inputs and the restart), and each channel's knot-search hint
 ClosedWork = namedtuple("ClosedWork", [
     "x", "xb", "sv", "sb", "srow", "wrow", "X", "Xa", "Pc", "Sc", "stack", "ga", "gb", "da",
-    "db", "gtol", "xbar", "hv", "hd", "hp", "ul", "rc", "rs", "acc"])
+    "db", "gtol", "xbar", "hv", "hd", "hp", "ul", "rc", "rs", "acc", "tsb", "kc"])
 
 
 @njit(cache=True)
@@ -62,7 +64,166 @@ def new_closed_work(nx, N, ne, R):
     return ClosedWork(
         z(nx), z(nx), z(nsw), z(nsw), z(nsw), z(nx + nsw), z((KMAX, nx)), z((KMAX, nx)),
         z(KMAX), z(KMAX), z(160), z(ne), z(ne), z(ne), z(ne), z(ne), z(nx), z(N), z(N), z(N),
-        z(R), z(N), z(N), z((nx - 1 - 4 * R) // 2))
+        z(R), z(N), z(N), z((nx - 1 - 4 * R) // 2), np.full(1, np.nan),
+        np.zeros(max(R, 1), np.int64))
+
+
+# ---------------------------------------------------------------------------------------------
+# dot products: beyond SHORT terms, four partial sums (every fourth term each), added pairwise
+# at the end. One sum is a chain of dependent additions, each waiting for the last (4 cycles
+# apiece); four chains run side by side, and the compiler packs them into one vector register.
+# Plain IEEE arithmetic in a fixed order (no fast-math flags): the same numbers on every
+# machine. A short sum (the seed's 5 states) stays one chain, as before the split
+# ---------------------------------------------------------------------------------------------
+SHORT = 8
+@njit(cache=True, inline="always")
+def row_dot(A, a, b, off, x, n):
+    """``sum_i A[a, b, off + i] x[i]`` (i < n)."""
+    if n <= SHORT:
+        v = 0.0
+        for i in range(n):
+            v += A[a, b, off + i] * x[i]
+        return v
+    s0 = 0.0
+    s1 = 0.0
+    s2 = 0.0
+    s3 = 0.0
+    i = 0
+    while i + 4 <= n:
+        s0 += A[a, b, off + i] * x[i]
+        s1 += A[a, b, off + i + 1] * x[i + 1]
+        s2 += A[a, b, off + i + 2] * x[i + 2]
+        s3 += A[a, b, off + i + 3] * x[i + 3]
+        i += 4
+    while i < n:
+        s0 += A[a, b, off + i] * x[i]
+        i += 1
+    return (s0 + s1) + (s2 + s3)
+
+
+@njit(cache=True, inline="always")
+def abs_dot(A, a, b, x, n):
+    """``sum_i |A[a, b, i] x[i]|`` (i < n): the scale of `row_dot`'s terms."""
+    if n <= SHORT:
+        v = 0.0
+        for i in range(n):
+            v += abs(A[a, b, i] * x[i])
+        return v
+    s0 = 0.0
+    s1 = 0.0
+    s2 = 0.0
+    s3 = 0.0
+    i = 0
+    while i + 4 <= n:
+        s0 += abs(A[a, b, i] * x[i])
+        s1 += abs(A[a, b, i + 1] * x[i + 1])
+        s2 += abs(A[a, b, i + 2] * x[i + 2])
+        s3 += abs(A[a, b, i + 3] * x[i + 3])
+        i += 4
+    while i < n:
+        s0 += abs(A[a, b, i] * x[i])
+        i += 1
+    return (s0 + s1) + (s2 + s3)
+
+
+@njit(cache=True, inline="always")
+def row_dot_abs(A, a, b, x, n):
+    """``sum_i A[a, b, i] |x[i]|`` (i < n)."""
+    if n <= SHORT:
+        v = 0.0
+        for i in range(n):
+            v += A[a, b, i] * abs(x[i])
+        return v
+    s0 = 0.0
+    s1 = 0.0
+    s2 = 0.0
+    s3 = 0.0
+    i = 0
+    while i + 4 <= n:
+        s0 += A[a, b, i] * abs(x[i])
+        s1 += A[a, b, i + 1] * abs(x[i + 1])
+        s2 += A[a, b, i + 2] * abs(x[i + 2])
+        s3 += A[a, b, i + 3] * abs(x[i + 3])
+        i += 4
+    while i < n:
+        s0 += A[a, b, i] * abs(x[i])
+        i += 1
+    return (s0 + s1) + (s2 + s3)
+
+
+@njit(cache=True, inline="always")
+def dot1(x, y, n):
+    """``sum_i x[i] y[i]`` (i < n)."""
+    if n <= SHORT:
+        v = 0.0
+        for i in range(n):
+            v += x[i] * y[i]
+        return v
+    s0 = 0.0
+    s1 = 0.0
+    s2 = 0.0
+    s3 = 0.0
+    i = 0
+    while i + 4 <= n:
+        s0 += x[i] * y[i]
+        s1 += x[i + 1] * y[i + 1]
+        s2 += x[i + 2] * y[i + 2]
+        s3 += x[i + 3] * y[i + 3]
+        i += 4
+    while i < n:
+        s0 += x[i] * y[i]
+        i += 1
+    return (s0 + s1) + (s2 + s3)
+
+
+@njit(cache=True, inline="always")
+def col_dot(A, a, b, X, k, n):
+    """``sum_i A[a, b, i] X[k, i]`` (i < n): `row_dot` over a row of X."""
+    if n <= SHORT:
+        v = 0.0
+        for i in range(n):
+            v += A[a, b, i] * X[k, i]
+        return v
+    s0 = 0.0
+    s1 = 0.0
+    s2 = 0.0
+    s3 = 0.0
+    i = 0
+    while i + 4 <= n:
+        s0 += A[a, b, i] * X[k, i]
+        s1 += A[a, b, i + 1] * X[k, i + 1]
+        s2 += A[a, b, i + 2] * X[k, i + 2]
+        s3 += A[a, b, i + 3] * X[k, i + 3]
+        i += 4
+    while i < n:
+        s0 += A[a, b, i] * X[k, i]
+        i += 1
+    return (s0 + s1) + (s2 + s3)
+
+
+@njit(cache=True, inline="always")
+def abs_col_dot(A, a, b, X, k, n):
+    """``sum_i |A[a, b, i]| X[k, i]`` (i < n; `col_dot`)."""
+    if n <= SHORT:
+        v = 0.0
+        for i in range(n):
+            v += abs(A[a, b, i]) * X[k, i]
+        return v
+    s0 = 0.0
+    s1 = 0.0
+    s2 = 0.0
+    s3 = 0.0
+    i = 0
+    while i + 4 <= n:
+        s0 += abs(A[a, b, i]) * X[k, i]
+        s1 += abs(A[a, b, i + 1]) * X[k, i + 1]
+        s2 += abs(A[a, b, i + 2]) * X[k, i + 2]
+        s3 += abs(A[a, b, i + 3]) * X[k, i + 3]
+        i += 4
+    while i < n:
+        s0 += abs(A[a, b, i]) * X[k, i]
+        i += 1
+    return (s0 + s1) + (s2 + s3)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -86,16 +247,8 @@ def harmonic_terms(Es, Ea, slot, e, s, om, h, K, P, S, hv, hd, hp):
         hp[k] = 1.0
     for j in range(K):
         q = j % 4
-        acc = 0.0
-        sc = 0.0
-        if q == 0 or q == 2:
-            for k in range(N):
-                acc += hp[k] * hv[k]
-                sc += hp[k] * Ea[slot, e, k]
-        else:
-            for k in range(N):
-                acc += hp[k] * hd[k]
-                sc += hp[k] * Ea[slot, e, k]
+        acc = dot1(hp, hv if q == 0 or q == 2 else hd, N)
+        sc = row_dot(Ea, slot, e, 0, hp, N)
         P[j] += acc if q < 2 else -acc
         S[j] += sc
         f = h / (j + 1)
@@ -197,13 +350,8 @@ def event_polynomial(Ex, Es, Ea, slot, e, X, Xa, K, nx, s, om, h, P, S, hv, hd, 
     """Taylor coefficients ``P[:K]`` of event function e over a cell (state Taylor vectors X,
     harmonics at the cell start s) and the rounding scale ``S[:K]`` of each (from ``Xa``)."""
     for k in range(K):
-        v = 0.0
-        sc = 0.0
-        for i in range(nx):
-            v += Ex[slot, e, i] * X[k, i]
-            sc += abs(Ex[slot, e, i]) * Xa[k, i]
-        P[k] = v
-        S[k] = sc
+        P[k] = col_dot(Ex, slot, e, X, k, nx)
+        S[k] = abs_col_dot(Ex, slot, e, Xa, k, nx)
     harmonic_terms(Es, Ea, slot, e, s, om, h, K, P, S, hv, hd, hp)
 
 
@@ -264,18 +412,32 @@ def taylor(AdT, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2, acc):
 # ---------------------------------------------------------------------------------------------
 @njit(cache=True, inline="always")
 def value_slope(Ex, Es, Dr, slot, e, x, sv, om, nx):
-    """Event function e and its time derivative at the closed state x, harmonics sv."""
-    v = 0.0
-    d = 0.0
-    for i in range(nx):
-        v += Ex[slot, e, i] * x[i]
-        d += Dr[slot, e, i] * x[i]
-    for k in range(om.size):
+    """Event function e and its time derivative at the closed state x, harmonics sv (the
+    harmonics in two partial sums each, even and odd ones: `row_dot`)."""
+    v = row_dot(Ex, slot, e, 0, x, nx)
+    d = row_dot(Dr, slot, e, 0, x, nx)
+    v0 = 0.0
+    v1 = 0.0
+    d0 = 0.0
+    d1 = 0.0
+    N = om.size
+    k = 0
+    while k + 2 <= N:
         a = Es[slot, e, 2 * k]
         b = Es[slot, e, 2 * k + 1]
-        v += a * sv[2 * k] + b * sv[2 * k + 1]
-        d += om[k] * (a * sv[2 * k + 1] - b * sv[2 * k])
-    return v, d
+        v0 += a * sv[2 * k] + b * sv[2 * k + 1]
+        d0 += om[k] * (a * sv[2 * k + 1] - b * sv[2 * k])
+        a = Es[slot, e, 2 * k + 2]
+        b = Es[slot, e, 2 * k + 3]
+        v1 += a * sv[2 * k + 2] + b * sv[2 * k + 3]
+        d1 += om[k + 1] * (a * sv[2 * k + 3] - b * sv[2 * k + 2])
+        k += 2
+    if k < N:
+        a = Es[slot, e, 2 * k]
+        b = Es[slot, e, 2 * k + 1]
+        v0 += a * sv[2 * k] + b * sv[2 * k + 1]
+        d0 += om[k] * (a * sv[2 * k + 1] - b * sv[2 * k])
+    return v + (v0 + v1), d + (d0 + d1)
 
 
 @njit(cache=True, inline="always")
@@ -336,9 +498,7 @@ def excluded(Es, Ea, Dr, M2h, M4h, slot, e, x, sv, om, xbar, h, nx, ga, da, gb, 
     if za > 0:
         return gb > gtol and deflated_clear(Es, Ea, Dr, M2h, M4h, slot, e, x, sv, om, xbar, h,
                                             nx)
-    m4 = M4h[slot, e]
-    for i in range(nx):
-        m4 += Dr[slot, e, 2 * nx + i] * xbar[i]
+    m4 = M4h[slot, e] + row_dot(Dr, slot, e, 2 * nx, xbar, nx)
     return hermite_min(ga, da * h, gb, db * h) > m4 * (h * h * h * h / 384.0) + gtol
 
 
@@ -357,27 +517,27 @@ def taylor_bound(X, K, nx, xbar):
 # entering a mode, rows, the mechanical state
 # ---------------------------------------------------------------------------------------------
 @njit(cache=True, _nrt=False)
-def enter(ci, t, y, slot, ne, nx, n2, Pi, Ex, Es, Dr, Ah, x, sv, ga, da, gtol, za, kz):
+def enter(ci, t, y, slot, ne, nx, n2, Pi, Ex, Es, Dr, Ah, x, sv, ga, da, gtol, za, kz, sb,
+          tsb, kc):
     """The closed state at (t, y) in the mode of ``slot``: ``x = [y - Pi s, 1, p]``, and the
     event functions there: value, slope, zero tolerance and at-zero flag ``za`` (1: within
     rounding, 2: known to start at zero -- ``kz``, the relative velocity of an element that
-    just broke away or reversed)."""
+    just broke away or reversed). The harmonics are ``sb``'s if it holds them at t
+    (``tsb[0] == t``: a restart at the event just found)."""
     om = ci.om  # read once (`advance`)
     nsw = 2 * om.size
-    set_harmonics(om, t, sv)
-    for i in range(n2):
-        s = y[i]
+    if tsb[0] == t:
         for k in range(nsw):
-            s -= Pi[slot, i, k] * sv[k]
-        x[i] = s
+            sv[k] = sb[k]
+    else:
+        set_harmonics(om, t, sv)
+    for i in range(n2):
+        x[i] = y[i] - row_dot(Pi, slot, i, 0, sv, nsw)
     x[n2] = 1.0
-    poly_state(ci.R, ci.bk, ci.coef, t, x, n2, False)
+    poly_state(ci.R, ci.bk, ci.coef, t, x, n2, False, kc)
     for e in range(ne):
         v, d = value_slope(Ex, Es, Dr, slot, e, x, sv, om, nx)
-        sc = 0.0
-        for i in range(nx):
-            sc += abs(Ex[slot, e, i] * x[i])
-        sc += Ah[slot, e]
+        sc = abs_dot(Ex, slot, e, x, nx) + Ah[slot, e]
         ga[e] = v
         da[e] = d
         # rounding of the value, and its slope times the rounding of the time itself (an
@@ -417,20 +577,17 @@ def mechanical(x, sv, Pi, slot, n2, y):
     """``y = y~ + Pi s``: the mechanical state from the closed one."""
     nsw = sv.size
     for i in range(n2):
-        s = x[i]
-        for k in range(nsw):
-            s += Pi[slot, i, k] * sv[k]
-        y[i] = s
+        y[i] = x[i] + row_dot(Pi, slot, i, 0, sv, nsw)
 
 
 @njit(cache=True, _nrt=False)
-def torn_at_knot(Gz, m, r, bk, coef, t, mode, ul, x, n2, torn):
+def torn_at_knot(Gz, m, r, bk, coef, t, mode, ul, x, n2, torn, kc):
     """Mark the stuck elements an input's velocity jump at the knot t tears loose: their
     relative velocity jumps by ``Beta_j (u'+ - u'-)`` (the bodies' velocities are continuous),
     beyond the rounding of the two slopes (`_inputs.slope_scale`; ``ul``: each channel's
     slope before the knot, ``x``: the closed state after it). True if there is one. (``Gz``,
     ``m``, ``r``: the `ExactModel`'s; ``bk``, ``coef``: the `ClosedInput`'s -- arrays, not their
-    tuples: this runs at every knot.)"""
+    tuples: this runs at every knot; ``kc``: `_closed_data.knot_search`'s hints.)"""
     R = bk.shape[0]
     anyt = False
     for j in range(m):
@@ -442,7 +599,7 @@ def torn_at_knot(Gz, m, r, bk, coef, t, mode, ul, x, n2, torn):
             b = Gz[j, n2 + r + c]
             if b == 0.0:
                 continue
-            kk = knot_search(bk, c, t, False) - 1
+            kk = knot_search(bk, c, t, False, kc) - 1
             terms = abs(ul[c])
             if 0 <= kk < bk.shape[1] - 1:
                 terms = slope_scale(coef, kk + 1, t - bk[c, kk])
@@ -467,7 +624,8 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
     x, xb, sv, sb, srow, wrow = w.x, w.xb, w.sv, w.sb, w.srow, w.wrow
     X, Xa, Pc, Sc, stack = w.X, w.Xa, w.Pc, w.Sc, w.stack
     ga, gb, da, db, gtol, xbar = w.ga, w.gb, w.da, w.db, w.gtol, w.xbar
-    hv, hd, hp, ul, rc, rs, acc = w.hv, w.hd, w.hp, w.ul, w.rc, w.rs, w.acc
+    hv, hd, hp, ul, rc, rs, acc, tsb = w.hv, w.hd, w.hp, w.ul, w.rc, w.rs, w.acc, w.tsb
+    kc = w.kc
     Ec, Bc, Yr, Ex, Es, Ea, Dr = cc.Ec, cc.Bc, cc.Yr, cc.Ex, cc.Es, cc.Ea, cc.Dr
     Br, Pi, M2h, M4h, Ah = cc.Br, cc.Pi, cc.M2h, cc.M4h, cc.Ah
     AdT, AaT = cc.AdT, cc.AaT
@@ -484,7 +642,8 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
     nx = n2 + 1 + 4 * R
     om = ci.om
     if not resume:
-        enter(ci, t, y, slot, ne, nx, n2, Pi, Ex, Es, Dr, Ah, x, sv, ga, da, gtol, za, kz)
+        enter(ci, t, y, slot, ne, nx, n2, Pi, Ex, Es, Dr, Ah, x, sv, ga, da, gtol, za, kz, sb,
+              tsb, kc)
     hc = hcell[slot]
     forced = taylor_only[slot]
     # a standard cell: J output intervals (dt_out <= hcell), 1/nsub of one, or hcell
@@ -509,7 +668,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
     # propagators for modes it then left within a few cells (22-32 % slower, the 6-DOF vehicle
     # 5-12 %; the seed and 100 harmonics unchanged, measured)
     cost2 = 2.0 * (60.0 * nx * nx * nx + J * n2 * (nx + nsw) * nx)
-    tknot = next_knot(R, bk, t) if R > 0 else np.inf
+    tknot = next_knot(R, bk, t, kc) if R > 0 else np.inf
     isub = 0  # with nsub > 1: sub-cells done in the current output interval
     if record and nsub > 1:
         T0 = gridtime(kg - 1, nint, t0, t1, dt_out)
@@ -520,6 +679,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
             counters[0] = n_cells
             return MAX_STEPS, t, nrow, kg, False
         n_cells += 1
+        tsb[0] = np.nan  # the cell changes sb
         # ---- where this cell ends ---------------------------------------------------------
         tg = gridtime(kg, nint, t0, t1, dt_out) if record else t1
         if record:
@@ -579,10 +739,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
         K = 0
         if use2:
             for i in range(nx):
-                v = 0.0
-                for k in range(nx):
-                    v += Ec[l2, i, k] * x[k]
-                xb[i] = v
+                xb[i] = row_dot(Ec, l2, i, 0, x, nx)
             for k in range(N):
                 c = rotc[l2, k]
                 s_ = rots[l2, k]
@@ -593,10 +750,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
             if n_cells & 63 == 0:
                 set_harmonics(om, tb, sb)  # the cached rotations drift: re-synchronize
             for i in range(nx):
-                v = 0.0
-                for k in range(nx):
-                    v += Bc[l2, i, k] * abs(x[k])
-                xbar[i] = v
+                xbar[i] = row_dot_abs(Bc, l2, i, x, nx)
         else:
             K = taylor(AdT, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2, acc)
             counters[7] += 1
@@ -611,7 +765,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
         if R > 0:
             # the generator exactly from the coefficients (no drift); at a knot the piece that
             # ends there (its left limit) -- the next piece is taken on below
-            poly_state(R, bk, coef, tb, xb, n2, tb == tknot)
+            poly_state(R, bk, coef, tb, xb, n2, tb == tknot, kc)
         # ---- the exclusion test --------------------------------------------------------------
         # a function is excluded on the cell when the cubic Hermite interpolant of its values
         # and slopes at both ends stays above the largest error the interpolant can make,
@@ -703,6 +857,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
             for i in range(nx):
                 xb[i] = pval_col(X, K, i, sig)
             set_harmonics(om, te, sb)
+            tsb[0] = te
             # those whose polynomial is, at the root, within its own rounding plus its slope
             # times the rounding of the instant fire with it (two roots closer than that are
             # one instant, decided jointly). Not within the first root's uncertainty: a
@@ -766,8 +921,9 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
                 ul[c] = x[n2 + 1 + 4 * c + 1]  # the slope of the piece that ends here
             for e in range(ne):
                 kz[e] = False
-            enter(ci, t, y, slot, ne, nx, n2, Pi, Ex, Es, Dr, Ah, x, sv, ga, da, gtol, za, kz)
-            tknot = next_knot(R, bk, t)
+            enter(ci, t, y, slot, ne, nx, n2, Pi, Ex, Es, Dr, Ah, x, sv, ga, da, gtol, za, kz, sb,
+              tsb, kc)
+            tknot = next_knot(R, bk, t, kc)
             jump = False
             for e in range(ne):
                 # pushed below zero by a jump of the input (gb: the value before the knot);
@@ -782,6 +938,6 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
                     torn[einfo[slot, e, 0]] = True
                     fire[e] = False
                 jump = jump or fire[e] or torn[einfo[slot, e, 0]]
-            if torn_at_knot(Gz, m, em.r, bk, coef, t, mode, ul, x, n2, torn) or jump:
+            if torn_at_knot(Gz, m, em.r, bk, coef, t, mode, ul, x, n2, torn, kc) or jump:
                 counters[0] = n_cells
                 return SUCCESS, t, nrow, kg, True

@@ -422,28 +422,41 @@ def set_harmonics(om, t, s):
 
 
 @njit(cache=True, inline="always")
-def knot_search(bk, c, t, right):
+def knot_search(bk, c, t, right, kc):
     """``np.searchsorted(bk[c], t, side="right" if right else "left")``, on the row in place
-    (a row view is a reference count; this runs at every cell of a sampled track)."""
+    (a row view is a reference count; this runs at every cell of a sampled track), tried first
+    at the hint ``kc[c]`` and its neighbours -- the channel's last answer: cells move on a knot
+    at a time -- then by bisection; ``kc[c]`` becomes the answer (any hint gives it)."""
+    nk = bk.shape[1]
+    h = kc[c]
+    for q in range(3):
+        k = h + (0 if q == 0 else (1 if q == 1 else -1))
+        if 0 <= k <= nk:
+            lo_ok = k == 0 or bk[c, k - 1] < t or (right and bk[c, k - 1] == t)
+            hi_ok = k == nk or not (bk[c, k] < t or (right and bk[c, k] == t))
+            if lo_ok and hi_ok:
+                kc[c] = k
+                return k
     lo = 0
-    hi = bk.shape[1]
+    hi = nk
     while lo < hi:
         mid = (lo + hi) >> 1
         if bk[c, mid] < t or (right and bk[c, mid] == t):
             lo = mid + 1
         else:
             hi = mid
+    kc[c] = lo
     return lo
 
 
 @njit(cache=True, inline="always")
-def poly_state(R, bk, coef, t, x, n2, left):
+def poly_state(R, bk, coef, t, x, n2, left, kc):
     """The generator ``p_c`` (value and three derivatives) of each channel's polynomial part
     at t, exact from the piece's coefficients, into ``x``; at a knot the piece that starts
-    there (or, with ``left``, the one that ends there)."""
+    there (or, with ``left``, the one that ends there). ``kc``: `knot_search`'s hints."""
     for c in range(R):
         nk = bk.shape[1]
-        kk = knot_search(bk, c, t, not left) - 1
+        kk = knot_search(bk, c, t, not left, kc) - 1
         if kk < 0:
             row = 0
             d = 0.0
@@ -465,11 +478,12 @@ def poly_state(R, bk, coef, t, x, n2, left):
 
 
 @njit(cache=True, inline="always")
-def next_knot(R, bk, t):
-    """The first knot time (over all channels, delays included) strictly after ``t``."""
+def next_knot(R, bk, t, kc):
+    """The first knot time (over all channels, delays included) strictly after ``t``
+    (``kc``: `knot_search`'s hints)."""
     best = np.inf
     for c in range(R):
-        kk = knot_search(bk, c, t, True)
+        kk = knot_search(bk, c, t, True, kc)
         if kk < bk.shape[1]:
             best = min(best, bk[c, kk])
     return best

@@ -154,6 +154,7 @@ def exact_works(em, ki, ci, ts, ys, modes, t_span, gl_x, gl_w):
     # the arrays read out of their tuples once (`fill_z_row`)
     om, Om, knots, coef, delays = ki.om, ki.Om, ki.knots, ki.coef, ki.delays
     bk, ccoef = ci.bk, ci.coef
+    kc = np.zeros(max(bk.shape[0], 1), np.int64)  # `_closed_data.knot_search`'s hints
     F, vd = mc.F, em.vd
     Vf, Gz, Tf, Tv, Dv, cd = em.Vf, em.Gz, em.Tf, em.Tv, em.Dv, em.cd
     AdT, Br, taylor_only, wmax, Pi, hcell = (cc.AdT, cc.Br, cc.taylor_only, cc.wmax, cc.Pi,
@@ -179,12 +180,12 @@ def exact_works(em, ki, ci, ts, ys, modes, t_span, gl_x, gl_w):
                 s -= Pi[slot, i, k] * sv[k]
             x[i] = s
         x[n2] = 1.0
-        CD.poly_state(R, bk, ccoef, ta, x, n2, False)
+        CD.poly_state(R, bk, ccoef, ta, x, n2, False, kc)
         t = ta
         while t < tb:
             te = min(tb, t + hcell[slot])
             if R > 0:
-                te = min(te, CD.next_knot(R, bk, t))
+                te = min(te, CD.next_knot(R, bk, t, kc))
             h = te - t
             K = CL.taylor(AdT, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2, acc)
             for q in range(gl_x.size):
@@ -208,7 +209,7 @@ def exact_works(em, ki, ci, ts, ys, modes, t_span, gl_x, gl_w):
             t = te
             CD.set_harmonics(om, t, sv)
             if R > 0:
-                CD.poly_state(R, bk, ccoef, t, x, n2, False)
+                CD.poly_state(R, bk, ccoef, t, x, n2, False, kc)
     return works
 
 

@@ -28,6 +28,20 @@ def input_eval(om, Om, knots, coef, delays, t, out, off):
 
 
 @njit(cache=True, inline="always")
+def input_eval_at(om, Om, knots, coef, delays, t, s, out, off):
+    """`input_eval` with the harmonics at t given, ``s = [sin w_k t, cos w_k t]_k``."""
+    r = delays.size
+    for i in range(3 * r):
+        out[off + i] = 0.0
+    for k in range(om.size):
+        sn = s[2 * k]
+        cs = s[2 * k + 1]
+        for i in range(3 * r):
+            out[off + i] += Om[i, 2 * k] * sn + Om[i, 2 * k + 1] * cs
+    input_poly(knots, coef, delays, t, t, out, off)
+
+
+@njit(cache=True, inline="always")
 def input_eval_piece(om, Om, knots, coef, delays, t, tp, out, off):
     """`input_eval` at t with each channel's polynomial piece the one in force at ``tp``
     (a step's start): inside a step that ends at a knot every stage sees one smooth piece, and
@@ -39,6 +53,13 @@ def input_eval_piece(om, Om, knots, coef, delays, t, tp, out, off):
         sn, cs = sin_cos(om[k] * t)
         for i in range(3 * r):
             out[off + i] += Om[i, 2 * k] * sn + Om[i, 2 * k + 1] * cs
+    input_poly(knots, coef, delays, t, tp, out, off)
+
+
+@njit(cache=True, inline="always")
+def input_poly(knots, coef, delays, t, tp, out, off):
+    """Add the piecewise cubic part of `input_eval_piece` (pieces in force at ``tp``)."""
+    r = delays.size
     if knots.size > 0:
         for i in range(r):
             row, d = piece(knots, delays[i], t, tp)

@@ -25,7 +25,7 @@ import numpy as np
 from numba import njit
 
 from ._box import box_solve
-from ._inputs import input_eval
+from ._inputs import input_eval, input_eval_at
 from ._laws import learned_magnitude, relative_displacement, stribeck_drop
 from ._linalg import solve_multi, weighted_pinv
 
@@ -128,6 +128,18 @@ def fill_z(t, y, n2, ki, z, em, mode):
     for i in range(n2):
         z[i] = y[i]
     input_eval(ki.om, ki.Om, ki.knots, ki.coef, ki.delays, t, z, n2)
+    z[z.size - 1] = 1.0
+    if em.vd != 0:
+        slip_columns(em, z, mode)
+
+
+@njit(cache=True, _nrt=False)
+def fill_z_at(t, y, n2, ki, z, em, mode, s):
+    """`fill_z` with the harmonics at t given: ``s = [sin w_k t, cos w_k t]_k`` as
+    `_trig.harmonics_at` computes them (the same numbers as `fill_z`'s)."""
+    for i in range(n2):
+        z[i] = y[i]
+    input_eval_at(ki.om, ki.Om, ki.knots, ki.coef, ki.delays, t, s, z, n2)
     z[z.size - 1] = 1.0
     if em.vd != 0:
         slip_columns(em, z, mode)
@@ -288,6 +300,10 @@ def build_mode(mode, em, slot, mc):
     (pseudo-)inverse of ``G_SS`` embedded in (m, m), for the projection onto ``g_S = 0``.
     """
     F, Acc, Ev, einfo, nev, Gi = mc.F, mc.Acc, mc.Ev, mc.einfo, mc.nev, mc.Gi
+    # the model's arrays read out of their tuple once: inside the loops each read is an atomic
+    # reference-count increment and decrement
+    Lk, C0, G, A0, Wm, Nz, Gz, Ls, load = (em.Lk, em.C0, em.G, em.A0, em.Wm, em.Nz, em.Gz,
+                                          em.Ls, em.load)
     n = em.n
     m = em.m
     nz = em.nz
@@ -301,7 +317,7 @@ def build_mode(mode, em, slot, mc):
             ns += 1
         elif mode[j] != LIFTED:
             for k in range(nz):
-                F[slot, j, k] = mode[j] * em.Lk[j, k]
+                F[slot, j, k] = mode[j] * Lk[j, k]
     for a in range(m):
         for b in range(m):
             Gi[slot, a, b] = 0.0
@@ -310,17 +326,17 @@ def build_mode(mode, em, slot, mc):
         for a in range(ns):
             ja = S[a]
             for k in range(nz):
-                s = em.C0[ja, k]
+                s = C0[ja, k]
                 for jb in range(m):
                     if mode[jb] != STICK:
-                        s -= em.G[ja, jb] * F[slot, jb, k]
+                        s -= G[ja, jb] * F[slot, jb, k]
                 rhs[a, k] = s
             for b in range(ns):
                 rhs[a, nz + b] = 1.0 if a == b else 0.0
         Gss = np.empty((ns, ns))
         for a in range(ns):
             for b in range(ns):
-                Gss[a, b] = em.G[S[a], S[b]]
+                Gss[a, b] = G[S[a], S[b]]
         work = rhs.copy()
         if solve_multi(Gss, work, ns, nz + ns) > 1e-10:
             for a in range(ns):
@@ -340,9 +356,9 @@ def build_mode(mode, em, slot, mc):
                     Gi[slot, S[a], S[b]] = P[a, b]
     for i in range(n):
         for k in range(nz):
-            s = em.A0[i, k]
+            s = A0[i, k]
             for j in range(m):
-                s -= em.Wm[i, j] * F[slot, j, k]
+                s -= Wm[i, j] * F[slot, j, k]
             Acc[slot, i, k] = s
     ne = 0
     for j in range(m):
@@ -350,35 +366,35 @@ def build_mode(mode, em, slot, mc):
             # an element the stuck ones lock (its relative motion is theirs: the Schur
             # complement G_jj - G_jS G_SS^-1 G_Sj vanishes) slips at zero velocity -- a
             # redundant lock's element holding its limit force; no event of its own
-            sc = em.G[j, j]
+            sc = G[j, j]
             for a in range(ns):
                 for b in range(ns):
-                    sc -= em.G[j, S[a]] * Gi[slot, S[a], S[b]] * em.G[S[b], j]
-            if sc <= 1e-9 * em.G[j, j]:
+                    sc -= G[j, S[a]] * Gi[slot, S[a], S[b]] * G[S[b], j]
+            if sc <= 1e-9 * G[j, j]:
                 continue
         if mode[j] == LIFTED:
             for k in range(nz):
-                Ev[slot, ne, k] = -em.Nz[j, k]
+                Ev[slot, ne, k] = -Nz[j, k]
             einfo[slot, ne, 0] = j
             einfo[slot, ne, 1] = EV_CONTACT
             ne += 1
             continue
         if mode[j] != STICK:
             for k in range(nz):
-                Ev[slot, ne, k] = mode[j] * em.Gz[j, k]
+                Ev[slot, ne, k] = mode[j] * Gz[j, k]
             einfo[slot, ne, 0] = j
             einfo[slot, ne, 1] = EV_ZERO
             ne += 1
         else:
             for sg in (1, -1):
                 for k in range(nz):
-                    Ev[slot, ne, k] = em.Ls[j, k] - sg * F[slot, j, k]
+                    Ev[slot, ne, k] = Ls[j, k] - sg * F[slot, j, k]
                 einfo[slot, ne, 0] = j
                 einfo[slot, ne, 1] = sg  # EV_UP = 1, EV_DOWN = -1
                 ne += 1
-        if em.load[j] != 0:
+        if load[j] != 0:
             for k in range(nz):
-                Ev[slot, ne, k] = em.Nz[j, k]
+                Ev[slot, ne, k] = Nz[j, k]
             einfo[slot, ne, 0] = j
             einfo[slot, ne, 1] = EV_LIFT
             ne += 1

@@ -33,7 +33,7 @@ from ._rk import initial_step, initial_step_h0, step_factor
 
 Tableau = namedtuple("Tableau", ["A", "B", "C", "E3", "E5", "D"])
 Workspace = namedtuple("Workspace", ["K", "ytmp", "ynew", "yold", "Fd", "wtmp", "smp", "ga",
-                                     "gtol", "gw", "du"])
+                                     "gtol", "gw", "du", "kc"])
 
 
 def dop853_tableau() -> Tableau:
@@ -63,7 +63,7 @@ def new_workspace(n2, nst, ne, tab, r):
     return Workspace(np.zeros((nK, n2)), np.zeros(n2), np.zeros(n2), np.zeros(n2),
                      np.zeros((7, n2)), np.zeros(n2), np.zeros((max(ne, 1), 9)),
                      np.zeros(max(ne, 1)), np.zeros(max(ne, 1)), np.zeros(max(ne, 1)),
-                     np.zeros(max(r, 1)))
+                     np.zeros(max(r, 1)), np.zeros(max(r, 1), np.int64))
 
 
 @njit(cache=True, inline="always")
@@ -282,7 +282,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
         elif h_abs < min_step:
             h_abs = min_step
         rejected = False
-        tk = next_knot(ci.R, ci.bk, t)
+        tk = next_knot(ci.R, ci.bk, t, nw.kc)
         h_want = h_abs
         clipped = False
         while True:

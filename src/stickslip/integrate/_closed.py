@@ -51,10 +51,10 @@ CLEAR_ULPS = 6.4e4  # a slope beyond 1e3 times that is clearly nonzero
 #: per-harmonic scratch rows (values, slopes, powers), each channel's slope before a knot and
 #: each harmonic's turn over one output interval (cos, sin), and the instant whose harmonics
 #: ``sb`` holds as `set_harmonics` computes them (NaN if none: an event's, reused by the loop's
-#: inputs and the restart), and each channel's knot-search hint
+#: inputs and the restart), each channel's knot-search hint and a row's Taylor part
 ClosedWork = namedtuple("ClosedWork", [
     "x", "xb", "sv", "sb", "srow", "wrow", "X", "Xa", "Pc", "Sc", "stack", "ga", "gb", "da",
-    "db", "gtol", "xbar", "hv", "hd", "hp", "ul", "rc", "rs", "acc", "tsb", "kc"])
+    "db", "gtol", "xbar", "hv", "hd", "hp", "ul", "rc", "rs", "acc", "tsb", "kc", "yr"])
 
 
 @njit(cache=True)
@@ -65,7 +65,7 @@ def new_closed_work(nx, N, ne, R):
         z(nx), z(nx), z(nsw), z(nsw), z(nsw), z(nx + nsw), z((KMAX, nx)), z((KMAX, nx)),
         z(KMAX), z(KMAX), z(160), z(ne), z(ne), z(ne), z(ne), z(ne), z(nx), z(N), z(N), z(N),
         z(R), z(N), z(N), z((nx - 1 - 4 * R) // 2), np.full(1, np.nan),
-        np.zeros(max(R, 1), np.int64))
+        np.zeros(max(R, 1), np.int64), z(nx))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -505,12 +505,38 @@ def excluded(Es, Ea, Dr, M2h, M4h, slot, e, x, sv, om, xbar, h, nx, ga, da, gb, 
 @njit(cache=True, inline="always")
 def taylor_bound(X, K, nx, xbar):
     """``xbar = sum_k |X[k]|`` (with a margin for its rounding): a bound of |x| over the cell
-    (``x(t_a + sigma h) = sum_k X[k] sigma^k``, 0 <= sigma <= 1)."""
+    (``x(t_a + sigma h) = sum_k X[k] sigma^k``, 0 <= sigma <= 1). Summed term by term over
+    the whole vector (`taylor_sum`)."""
     for i in range(nx):
-        a = 0.0
-        for k in range(K - 1, -1, -1):
-            a += abs(X[k, i])
-        xbar[i] = 1.000001 * a
+        xbar[i] = abs(X[K - 1, i])
+    for k in range(K - 2, -1, -1):
+        for i in range(nx):
+            xbar[i] += abs(X[k, i])
+    for i in range(nx):
+        xbar[i] *= 1.000001
+
+
+@njit(cache=True, inline="always")
+def taylor_sum(X, K, nx, out):
+    """``out = sum_k X[k]`` (the state at the cell end), highest term first, term by term
+    over the whole vector: each state's sum is one chain of K dependent additions, and the
+    nx chains run side by side (vector operations) instead of one after another."""
+    for i in range(nx):
+        out[i] = X[K - 1, i]
+    for k in range(K - 2, -1, -1):
+        for i in range(nx):
+            out[i] += X[k, i]
+
+
+@njit(cache=True, inline="always")
+def taylor_at(X, K, n, s, out):
+    """``out[i] = sum_k X[k, i] s^k`` for i < n: Horner's rule, term by term over the vector
+    (`taylor_sum`)."""
+    for i in range(n):
+        out[i] = X[K - 1, i]
+    for k in range(K - 2, -1, -1):
+        for i in range(n):
+            out[i] = out[i] * s + X[k, i]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -625,7 +651,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
     X, Xa, Pc, Sc, stack = w.X, w.Xa, w.Pc, w.Sc, w.stack
     ga, gb, da, db, gtol, xbar = w.ga, w.gb, w.da, w.db, w.gtol, w.xbar
     hv, hd, hp, ul, rc, rs, acc, tsb = w.hv, w.hd, w.hp, w.ul, w.rc, w.rs, w.acc, w.tsb
-    kc = w.kc
+    kc, yr = w.kc, w.yr
     Ec, Bc, Yr, Ex, Es, Ea, Dr = cc.Ec, cc.Bc, cc.Yr, cc.Ex, cc.Es, cc.Ea, cc.Dr
     Br, Pi, M2h, M4h, Ah = cc.Br, cc.Pi, cc.M2h, cc.M4h, cc.Ah
     AdT, AaT = cc.AdT, cc.AaT
@@ -755,11 +781,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
             K = taylor(AdT, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2, acc)
             counters[7] += 1
             spent[slot] += K * nx * nx
-            for i in range(nx):
-                v = 0.0
-                for k in range(K - 1, -1, -1):
-                    v += X[k, i]
-                xb[i] = v
+            taylor_sum(X, K, nx, xb)
             taylor_bound(X, K, nx, xbar)
             set_harmonics(om, tb, sb)
         if R > 0:
@@ -838,11 +860,9 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
                             srow[2 * k] = a * rc[k] + b * rs[k]
                             srow[2 * k + 1] = b * rc[k] - a * rs[k]
                     sq = (tj - t) / h
+                    taylor_at(X, K, n2, sq, yr)
                     for i in range(n2):
-                        v = pval_col(X, K, i, sq)
-                        for k in range(nsw):
-                            v += Pi[slot, i, k] * srow[k]
-                        ys[nrow + nj, i] = v
+                        ys[nrow + nj, i] = yr[i] + row_dot(Pi, slot, i, 0, srow, nsw)
                     ts[nrow + nj] = tj
                     nj += 1
                 spent[slot] += nj * n2 * (K + nsw + 20 * N)  # what cached rows would save
@@ -854,8 +874,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
             kg += nj
         if sig >= 0.0:
             # ---- the event: the state there, and which functions fire together -------------
-            for i in range(nx):
-                xb[i] = pval_col(X, K, i, sig)
+            taylor_at(X, K, nx, sig, xb)
             set_harmonics(om, te, sb)
             tsb[0] = te
             # those whose polynomial is, at the root, within its own rounding plus its slope

@@ -9,6 +9,7 @@ import os
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
+import property_checks
 from property_checks import check, structure, track
 from stickslip import Exact, simulate
 
@@ -59,7 +60,15 @@ def test_draws_the_fuzz_found():
         check(**kw)
 
 
-def test_an_undecided_reference_gives_no_verdict_and_karnopp_still_judges():
+def test_an_undecided_reference_gives_no_verdict_and_karnopp_still_judges(monkeypatch):
+    # whether the enumeration decides FOUND[2] hangs on its own rounding: it gave up with the
+    # numpy and scipy of 2026-12-21, and decides (5e-15 m from Exact, which
+    # test_draws_the_fuzz_found holds to 1e-8) with numpy 2.4.6 and scipy 1.17.1. Its giving
+    # up is forced here, so that the no-verdict path is what this test runs
+    def undecided(self, *args, **kwargs):
+        raise RuntimeError("reference: 201 restarts without a mode change (forced)")
+
+    monkeypatch.setattr(property_checks.Reference, "solve", undecided)
     out = check(**FOUND[2])
     assert str(out["vs_reference"]).startswith("unavailable (reference: ")
     # Karnopp at eta = 1e-6 within 1e-7 m of Exact over the whole run, the re-stick included

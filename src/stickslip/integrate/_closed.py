@@ -941,7 +941,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
             for e in range(ne):
                 kz[e] = False
             enter(ci, t, y, slot, ne, nx, n2, Pi, Ex, Es, Dr, Ah, x, sv, ga, da, gtol, za, kz, sb,
-              tsb, kc)
+                  tsb, kc)
             tknot = next_knot(R, bk, t, kc)
             jump = False
             for e in range(ne):

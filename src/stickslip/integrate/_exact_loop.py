@@ -29,8 +29,8 @@ from . import _numerical as NU
 from ._modes import (
     C_BUILDS, C_HITS, C_MISSES, C_PROP, C_SEL, EV_ZERO, FIRED_CONTACT, FIRED_LIFT, FIRED_NONE,
     FIRED_START, FIRED_TORN, LIFTED,
-    N_COUNTERS, STICK, at_rest, build_mode, fill_z, fill_z_at, find_slot, fired_flag, new_mode_cache,
-    project, reset_mode_cache, select_modes,
+    N_COUNTERS, STICK, at_rest, build_mode, fill_z, fill_z_at, find_slot, fired_flag,
+    new_mode_cache, project, reset_mode_cache, select_modes,
 )
 from .contracts import ExactRun
 

@@ -77,151 +77,39 @@ def new_closed_work(nx, N, ne, R):
 # ---------------------------------------------------------------------------------------------
 SHORT = 8
 @njit(cache=True, inline="always")
-def row_dot(A, a, b, off, x, n):
-    """``sum_i A[a, b, off + i] x[i]`` (i < n)."""
-    if n <= SHORT:
-        v = 0.0
-        for i in range(n):
-            v += A[a, b, off + i] * x[i]
-        return v
-    s0 = 0.0
-    s1 = 0.0
-    s2 = 0.0
-    s3 = 0.0
-    i = 0
-    while i + 4 <= n:
-        s0 += A[a, b, off + i] * x[i]
-        s1 += A[a, b, off + i + 1] * x[i + 1]
-        s2 += A[a, b, off + i + 2] * x[i + 2]
-        s3 += A[a, b, off + i + 3] * x[i + 3]
-        i += 4
-    while i < n:
-        s0 += A[a, b, off + i] * x[i]
-        i += 1
-    return (s0 + s1) + (s2 + s3)
+def term(a, b, abs_a, abs_b):
+    """``a b``, with ``|a|`` for a where `abs_a`, ``|b|`` for b where `abs_b`."""
+    if abs_a:
+        a = abs(a)
+    if abs_b:
+        b = abs(b)
+    return a * b
 
 
 @njit(cache=True, inline="always")
-def abs_dot(A, a, b, x, n):
-    """``sum_i |A[a, b, i] x[i]|`` (i < n): the scale of `row_dot`'s terms."""
+def dot(u, v, n, off, abs_u, abs_v):
+    """``sum_i u[off + i] v[i]`` (i < n), with ``|u|`` where `abs_u` and ``|v|`` where `abs_v`
+    (literal flags: the compiler folds them once this is inlined). u and v are rows such as
+    ``A[a, b]`` or ``X[k]``: views cost nothing in the callers (`advance`, `enter`, compiled
+    without reference counting). ``|A x|`` is ``dot(A, x, n, 0, True, True)`` exactly."""
     if n <= SHORT:
-        v = 0.0
+        s = 0.0
         for i in range(n):
-            v += abs(A[a, b, i] * x[i])
-        return v
+            s += term(u[off + i], v[i], abs_u, abs_v)
+        return s
     s0 = 0.0
     s1 = 0.0
     s2 = 0.0
     s3 = 0.0
     i = 0
     while i + 4 <= n:
-        s0 += abs(A[a, b, i] * x[i])
-        s1 += abs(A[a, b, i + 1] * x[i + 1])
-        s2 += abs(A[a, b, i + 2] * x[i + 2])
-        s3 += abs(A[a, b, i + 3] * x[i + 3])
+        s0 += term(u[off + i], v[i], abs_u, abs_v)
+        s1 += term(u[off + i + 1], v[i + 1], abs_u, abs_v)
+        s2 += term(u[off + i + 2], v[i + 2], abs_u, abs_v)
+        s3 += term(u[off + i + 3], v[i + 3], abs_u, abs_v)
         i += 4
     while i < n:
-        s0 += abs(A[a, b, i] * x[i])
-        i += 1
-    return (s0 + s1) + (s2 + s3)
-
-
-@njit(cache=True, inline="always")
-def row_dot_abs(A, a, b, x, n):
-    """``sum_i A[a, b, i] |x[i]|`` (i < n)."""
-    if n <= SHORT:
-        v = 0.0
-        for i in range(n):
-            v += A[a, b, i] * abs(x[i])
-        return v
-    s0 = 0.0
-    s1 = 0.0
-    s2 = 0.0
-    s3 = 0.0
-    i = 0
-    while i + 4 <= n:
-        s0 += A[a, b, i] * abs(x[i])
-        s1 += A[a, b, i + 1] * abs(x[i + 1])
-        s2 += A[a, b, i + 2] * abs(x[i + 2])
-        s3 += A[a, b, i + 3] * abs(x[i + 3])
-        i += 4
-    while i < n:
-        s0 += A[a, b, i] * abs(x[i])
-        i += 1
-    return (s0 + s1) + (s2 + s3)
-
-
-@njit(cache=True, inline="always")
-def dot1(x, y, n):
-    """``sum_i x[i] y[i]`` (i < n)."""
-    if n <= SHORT:
-        v = 0.0
-        for i in range(n):
-            v += x[i] * y[i]
-        return v
-    s0 = 0.0
-    s1 = 0.0
-    s2 = 0.0
-    s3 = 0.0
-    i = 0
-    while i + 4 <= n:
-        s0 += x[i] * y[i]
-        s1 += x[i + 1] * y[i + 1]
-        s2 += x[i + 2] * y[i + 2]
-        s3 += x[i + 3] * y[i + 3]
-        i += 4
-    while i < n:
-        s0 += x[i] * y[i]
-        i += 1
-    return (s0 + s1) + (s2 + s3)
-
-
-@njit(cache=True, inline="always")
-def col_dot(A, a, b, X, k, n):
-    """``sum_i A[a, b, i] X[k, i]`` (i < n): `row_dot` over a row of X."""
-    if n <= SHORT:
-        v = 0.0
-        for i in range(n):
-            v += A[a, b, i] * X[k, i]
-        return v
-    s0 = 0.0
-    s1 = 0.0
-    s2 = 0.0
-    s3 = 0.0
-    i = 0
-    while i + 4 <= n:
-        s0 += A[a, b, i] * X[k, i]
-        s1 += A[a, b, i + 1] * X[k, i + 1]
-        s2 += A[a, b, i + 2] * X[k, i + 2]
-        s3 += A[a, b, i + 3] * X[k, i + 3]
-        i += 4
-    while i < n:
-        s0 += A[a, b, i] * X[k, i]
-        i += 1
-    return (s0 + s1) + (s2 + s3)
-
-
-@njit(cache=True, inline="always")
-def abs_col_dot(A, a, b, X, k, n):
-    """``sum_i |A[a, b, i]| X[k, i]`` (i < n; `col_dot`)."""
-    if n <= SHORT:
-        v = 0.0
-        for i in range(n):
-            v += abs(A[a, b, i]) * X[k, i]
-        return v
-    s0 = 0.0
-    s1 = 0.0
-    s2 = 0.0
-    s3 = 0.0
-    i = 0
-    while i + 4 <= n:
-        s0 += abs(A[a, b, i]) * X[k, i]
-        s1 += abs(A[a, b, i + 1]) * X[k, i + 1]
-        s2 += abs(A[a, b, i + 2]) * X[k, i + 2]
-        s3 += abs(A[a, b, i + 3]) * X[k, i + 3]
-        i += 4
-    while i < n:
-        s0 += abs(A[a, b, i]) * X[k, i]
+        s0 += term(u[off + i], v[i], abs_u, abs_v)
         i += 1
     return (s0 + s1) + (s2 + s3)
 
@@ -247,8 +135,8 @@ def harmonic_terms(Es, Ea, slot, e, s, om, h, K, P, S, hv, hd, hp):
         hp[k] = 1.0
     for j in range(K):
         q = j % 4
-        acc = dot1(hp, hv if q == 0 or q == 2 else hd, N)
-        sc = row_dot(Ea, slot, e, 0, hp, N)
+        acc = dot(hp, hv if q == 0 or q == 2 else hd, N, 0, False, False)
+        sc = dot(Ea[slot, e], hp, N, 0, False, False)
         P[j] += acc if q < 2 else -acc
         S[j] += sc
         f = h / (j + 1)
@@ -350,8 +238,8 @@ def event_polynomial(Ex, Es, Ea, slot, e, X, Xa, K, nx, s, om, h, P, S, hv, hd, 
     """Taylor coefficients ``P[:K]`` of event function e over a cell (state Taylor vectors X,
     harmonics at the cell start s) and the rounding scale ``S[:K]`` of each (from ``Xa``)."""
     for k in range(K):
-        P[k] = col_dot(Ex, slot, e, X, k, nx)
-        S[k] = abs_col_dot(Ex, slot, e, Xa, k, nx)
+        P[k] = dot(Ex[slot, e], X[k], nx, 0, False, False)
+        S[k] = dot(Ex[slot, e], Xa[k], nx, 0, True, False)
     harmonic_terms(Es, Ea, slot, e, s, om, h, K, P, S, hv, hd, hp)
 
 
@@ -413,9 +301,9 @@ def taylor(AdT, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2, acc):
 @njit(cache=True, inline="always")
 def value_slope(Ex, Es, Dr, slot, e, x, sv, om, nx):
     """Event function e and its time derivative at the closed state x, harmonics sv (the
-    harmonics in two partial sums each, even and odd ones: `row_dot`)."""
-    v = row_dot(Ex, slot, e, 0, x, nx)
-    d = row_dot(Dr, slot, e, 0, x, nx)
+    harmonics in two partial sums each, even and odd ones, like `dot`)."""
+    v = dot(Ex[slot, e], x, nx, 0, False, False)
+    d = dot(Dr[slot, e], x, nx, 0, False, False)
     v0 = 0.0
     v1 = 0.0
     d0 = 0.0
@@ -498,7 +386,7 @@ def excluded(Es, Ea, Dr, M2h, M4h, slot, e, x, sv, om, xbar, h, nx, ga, da, gb, 
     if za > 0:
         return gb > gtol and deflated_clear(Es, Ea, Dr, M2h, M4h, slot, e, x, sv, om, xbar, h,
                                             nx)
-    m4 = M4h[slot, e] + row_dot(Dr, slot, e, 2 * nx, xbar, nx)
+    m4 = M4h[slot, e] + dot(Dr[slot, e], xbar, nx, 2 * nx, False, False)
     return hermite_min(ga, da * h, gb, db * h) > m4 * (h * h * h * h / 384.0) + gtol
 
 
@@ -558,12 +446,12 @@ def enter(ci, t, y, slot, ne, nx, n2, Pi, Ex, Es, Dr, Ah, x, sv, ga, da, gtol, z
     else:
         set_harmonics(om, t, sv)
     for i in range(n2):
-        x[i] = y[i] - row_dot(Pi, slot, i, 0, sv, nsw)
+        x[i] = y[i] - dot(Pi[slot, i], sv, nsw, 0, False, False)
     x[n2] = 1.0
     poly_state(ci.R, ci.bk, ci.coef, t, x, n2, False, kc)
     for e in range(ne):
         v, d = value_slope(Ex, Es, Dr, slot, e, x, sv, om, nx)
-        sc = abs_dot(Ex, slot, e, x, nx) + Ah[slot, e]
+        sc = dot(Ex[slot, e], x, nx, 0, True, True) + Ah[slot, e]
         ga[e] = v
         da[e] = d
         # rounding of the value, and its slope times the rounding of the time itself (an
@@ -603,7 +491,7 @@ def mechanical(x, sv, Pi, slot, n2, y):
     """``y = y~ + Pi s``: the mechanical state from the closed one."""
     nsw = sv.size
     for i in range(n2):
-        y[i] = x[i] + row_dot(Pi, slot, i, 0, sv, nsw)
+        y[i] = x[i] + dot(Pi[slot, i], sv, nsw, 0, False, False)
 
 
 @njit(cache=True, _nrt=False)
@@ -765,7 +653,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
         K = 0
         if use2:
             for i in range(nx):
-                xb[i] = row_dot(Ec, l2, i, 0, x, nx)
+                xb[i] = dot(Ec[l2, i], x, nx, 0, False, False)
             for k in range(N):
                 c = rotc[l2, k]
                 s_ = rots[l2, k]
@@ -776,7 +664,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
             if n_cells & 63 == 0:
                 set_harmonics(om, tb, sb)  # the cached rotations drift: re-synchronize
             for i in range(nx):
-                xbar[i] = row_dot_abs(Bc, l2, i, x, nx)
+                xbar[i] = dot(Bc[l2, i], x, nx, 0, False, True)
         else:
             K = taylor(AdT, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2, acc)
             counters[7] += 1
@@ -862,7 +750,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
                     sq = (tj - t) / h
                     taylor_at(X, K, n2, sq, yr)
                     for i in range(n2):
-                        ys[nrow + nj, i] = yr[i] + row_dot(Pi, slot, i, 0, srow, nsw)
+                        ys[nrow + nj, i] = yr[i] + dot(Pi[slot, i], srow, nsw, 0, False, False)
                     ts[nrow + nj] = tj
                     nj += 1
                 spent[slot] += nj * n2 * (K + nsw + 20 * N)  # what cached rows would save

@@ -29,7 +29,7 @@ from . import _numerical as NU
 from ._modes import (
     C_BUILDS, C_HITS, C_MISSES, C_PROP, C_SEL, EV_ZERO, FIRED_CONTACT, FIRED_LIFT, FIRED_NONE,
     FIRED_START, FIRED_TORN, LIFTED,
-    N_COUNTERS, STICK, at_rest, build_mode, fill_z, fill_z_at, find_slot, fired_flag,
+    N_COUNTERS, STICK, at_rest, build_mode, fill_z, fill_z_piece, find_slot, fired_flag,
     new_mode_cache, project, reset_mode_cache, select_modes,
 )
 from .contracts import ExactRun
@@ -243,10 +243,8 @@ def _events(em, ki, ci, t0, t1, dt_out, record, max_events, max_cells, max_chatt
         if record:
             _put_row(ts, ys, ms, isev, nrow, t, y, mode, n2, m, True)
             nrow += 1
-        if closed and cw.tsb[0] == t:
-            fill_z_at(t, y, n2, ki, z, em, mode, cw.sb)  # the harmonics the event computed
-        else:
-            fill_z(t, y, n2, ki, z, em, mode)
+        # the closed propagator's event computed the harmonics at t
+        fill_z_piece(t, t, y, n2, ki, z, em, mode, closed and cw.tsb[0] == t, cw.sb)
         # a normal force that only touches zero is no lift-off, and one that only touches
         # zero from below no re-contact: judged by its slope in the mode before the event
         for j in range(m):

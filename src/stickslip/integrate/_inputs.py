@@ -24,33 +24,25 @@ def input_eval(om, Om, knots, coef, delays, t, out, off):
     written to ``out[off + i]``, ``out[off + r + i]``, ``out[off + 2r + i]``: the harmonics as
     ``Om [sin w_k t, cos w_k t]_k`` (one sine and cosine per harmonic, whatever the number of
     channels), the piecewise cubic from its coefficients."""
-    input_eval_piece(om, Om, knots, coef, delays, t, t, out, off)
+    input_eval_piece(om, Om, knots, coef, delays, t, t, False, om, out, off)
 
 
 @njit(cache=True, inline="always")
-def input_eval_at(om, Om, knots, coef, delays, t, s, out, off):
-    """`input_eval` with the harmonics at t given, ``s = [sin w_k t, cos w_k t]_k``."""
-    r = delays.size
-    for i in range(3 * r):
-        out[off + i] = 0.0
-    for k in range(om.size):
-        sn = s[2 * k]
-        cs = s[2 * k + 1]
-        for i in range(3 * r):
-            out[off + i] += Om[i, 2 * k] * sn + Om[i, 2 * k + 1] * cs
-    input_poly(knots, coef, delays, t, t, out, off)
-
-
-@njit(cache=True, inline="always")
-def input_eval_piece(om, Om, knots, coef, delays, t, tp, out, off):
+def input_eval_piece(om, Om, knots, coef, delays, t, tp, given, s, out, off):
     """`input_eval` at t with each channel's polynomial piece the one in force at ``tp``
-    (a step's start): inside a step that ends at a knot every stage sees one smooth piece, and
-    the step's end its left limit."""
+    (a step's start: inside a step that ends at a knot every stage sees one smooth piece, and
+    the step's end its left limit), and where `given` the harmonics at t read from
+    ``s = [sin w_k t, cos w_k t]_k`` (`_trig.harmonics_at`'s numbers, the same as `sin_cos`'s)
+    instead of computed (s is not read otherwise)."""
     r = delays.size
     for i in range(3 * r):
         out[off + i] = 0.0
     for k in range(om.size):
-        sn, cs = sin_cos(om[k] * t)
+        if given:
+            sn = s[2 * k]
+            cs = s[2 * k + 1]
+        else:
+            sn, cs = sin_cos(om[k] * t)
         for i in range(3 * r):
             out[off + i] += Om[i, 2 * k] * sn + Om[i, 2 * k + 1] * cs
     input_poly(knots, coef, delays, t, tp, out, off)

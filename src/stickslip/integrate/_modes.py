@@ -25,7 +25,7 @@ import numpy as np
 from numba import njit
 
 from ._box import box_solve
-from ._inputs import input_eval, input_eval_at
+from ._inputs import input_eval, input_eval_piece
 from ._laws import learned_magnitude, relative_displacement, stribeck_drop
 from ._linalg import solve_multi, weighted_pinv
 
@@ -122,27 +122,23 @@ def fill_input(t, om, Om, knots, coef, delays, z, n2):
     z[z.size - 1] = 1.0
 
 
+@njit(cache=True, inline="always")
+def fill_z_piece(t, tp, y, n2, ki, z, em, mode, given, s):
+    """``z = [y, u, u', u'', (E), 1]`` at time t in ``mode`` (E: `slip_columns`), the input's
+    pieces those in force at ``tp`` and its harmonics read from s where `given`
+    (`_inputs.input_eval_piece`)."""
+    for i in range(n2):
+        z[i] = y[i]
+    input_eval_piece(ki.om, ki.Om, ki.knots, ki.coef, ki.delays, t, tp, given, s, z, n2)
+    z[z.size - 1] = 1.0
+    if em.vd != 0:
+        slip_columns(em, z, mode)
+
+
 @njit(cache=True, _nrt=False)
 def fill_z(t, y, n2, ki, z, em, mode):
-    """``z = [y, u, u', u'', (E), 1]`` at time t in ``mode`` (E: `slip_columns`)."""
-    for i in range(n2):
-        z[i] = y[i]
-    input_eval(ki.om, ki.Om, ki.knots, ki.coef, ki.delays, t, z, n2)
-    z[z.size - 1] = 1.0
-    if em.vd != 0:
-        slip_columns(em, z, mode)
-
-
-@njit(cache=True, _nrt=False)
-def fill_z_at(t, y, n2, ki, z, em, mode, s):
-    """`fill_z` with the harmonics at t given: ``s = [sin w_k t, cos w_k t]_k`` as
-    `_trig.harmonics_at` computes them (the same numbers as `fill_z`'s)."""
-    for i in range(n2):
-        z[i] = y[i]
-    input_eval_at(ki.om, ki.Om, ki.knots, ki.coef, ki.delays, t, s, z, n2)
-    z[z.size - 1] = 1.0
-    if em.vd != 0:
-        slip_columns(em, z, mode)
+    """`fill_z_piece` at t, the harmonics computed."""
+    fill_z_piece(t, t, y, n2, ki, z, em, mode, False, ki.om)
 
 
 @njit(cache=True, _nrt=False)

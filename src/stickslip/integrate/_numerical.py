@@ -27,8 +27,8 @@ from numba import njit
 
 from ..codes import MAX_STEPS, STEP_TOO_SMALL, SUCCESS
 from ._closed_data import next_knot
-from ._inputs import SLOPE_ULPS, input_eval_piece, piece, slope_scale
-from ._modes import STICK, project, rowdot, slip_columns
+from ._inputs import SLOPE_ULPS, piece, slope_scale
+from ._modes import STICK, fill_z_piece, project, rowdot
 from ._rk import initial_step, initial_step_h0, step_factor
 
 Tableau = namedtuple("Tableau", ["A", "B", "C", "E3", "E5", "D"])
@@ -66,21 +66,9 @@ def new_workspace(n2, nst, ne, tab, r):
                      np.zeros(max(r, 1)), np.zeros(max(r, 1), np.int64))
 
 
-@njit(cache=True, inline="always")
-def _z(t, tp, y, n2, ki, z, em, mode):
-    """z at t, the input's pieces those in force at ``tp`` (the step's start); with
-    nonlinear slip laws, their columns (`_modes.slip_columns`)."""
-    for i in range(n2):
-        z[i] = y[i]
-    input_eval_piece(ki.om, ki.Om, ki.knots, ki.coef, ki.delays, t, tp, z, n2)
-    z[z.size - 1] = 1.0
-    if em.vd != 0:
-        slip_columns(em, z, mode)
-
-
 @njit(cache=True, _nrt=False)
 def _rhs(t, tp, y, slot, Acc, n, ki, z, out, row, em, mode):
-    _z(t, tp, y, 2 * n, ki, z, em, mode)
+    fill_z_piece(t, tp, y, 2 * n, ki, z, em, mode, False, ki.om)
     for i in range(n):
         out[row, i] = y[n + i]
         s = 0.0
@@ -106,7 +94,7 @@ def _dense(Fd, y_old, sig, out):
 
 @njit(cache=True, _nrt=False)
 def _g(t, tp, y, slot, e, Ev, n2, ki, z, em, mode):
-    _z(t, tp, y, n2, ki, z, em, mode)
+    fill_z_piece(t, tp, y, n2, ki, z, em, mode, False, ki.om)
     s = 0.0
     for k in range(z.size):
         s += Ev[slot, e, k] * z[k]
@@ -185,7 +173,7 @@ def at_knot(em, ki, tl, t, y, mode, slot, ne, mc, nw, z, za, fire, torn):
     Ev = mc.Ev
     ga, gtol, du = nw.ga, nw.gtol, nw.du
     jumped = knot_slope_jumps(ki, tl, t, du)
-    _z(t, t, y, n2, ki, z, em, mode)
+    fill_z_piece(t, t, y, n2, ki, z, em, mode, False, ki.om)
     ev = False
     if jumped:
         for j in range(em.m):
@@ -235,7 +223,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
     for e in range(ne):
         v = 0.0
         sc = 0.0
-        _z(t, t, y, n2, ki, z, em, mode)
+        fill_z_piece(t, t, y, n2, ki, z, em, mode, False, ki.om)
         for k in range(z.size):
             v += Ev[slot, e, k] * z[k]
             sc += abs(Ev[slot, e, k] * z[k])
@@ -488,7 +476,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
                 counters[2] += 1
             if stuck:
                 # back onto g_S = 0 (the integrator drifts off at its tolerance), and f again
-                _z(t, t, y, n2, ki, z, em, mode)
+                fill_z_piece(t, t, y, n2, ki, z, em, mode, False, ki.om)
                 project(z, slot, mode, em, Gi, gw)
                 for i in range(n2):
                     y[i] = z[i]

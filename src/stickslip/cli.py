@@ -738,7 +738,7 @@ def main(argv: list[str] | None = None) -> None:
                    err=True)
         sys.exit(130)
     except click.UsageError as exc:
-        msg = exc.format_message().replace("\n", " ")
+        msg = " ".join(exc.format_message().split())  # click's lists come one per line
         click.echo(f"stickslip: error: {msg} (see `stickslip {_cmd(argv)}--help`)", err=True)
         sys.exit(EXIT_BAD_INPUT)
     except ModelError as exc:

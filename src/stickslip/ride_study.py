@@ -196,7 +196,8 @@ def ride(vehicle: str | None = None, *, system=None, track: str = "fra:4",
     case.profile()  # the track checked once
     sy = case.system(speeds[0])  # names and values checked once
     if not sy.n_friction:
-        raise ModelError(f"{case.subject} with {params} has no friction elements: give it "
+        given = ", ".join(f"{k}={v}" for k, v in sorted(params.items())) or "its defaults"
+        raise ModelError(f"{case.subject} with {given} has no friction elements: give it "
                          "friction dampers (e.g. --param primary=friction).")
     if "carbody" not in {b.name for b in sy.bodies}:
         raise ModelError(f"{case.subject} has no body named 'carbody': the ride figures are "

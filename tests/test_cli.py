@@ -73,6 +73,12 @@ def test_bad_input_one_line_exit_2(tmp_path, capsys, extra, flag):
     assert list(tmp_path.iterdir()) == []  # nothing written
 
 
+def test_missing_choice_lists_the_choices_on_one_line(tmp_path, capsys):
+    code, out, err = run(BASE + ["--out", str(tmp_path / "r.csv")], capsys)
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    assert "--treatment" in err and "tanh, karnopp, exact" in err and "\t" not in err
+
+
 @pytest.mark.parametrize("where", ["missing_dir", "read_only_dir", "is_dir"])
 def test_unwritable_output(tmp_path, capsys, where):
     if where == "missing_dir":

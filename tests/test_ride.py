@@ -123,7 +123,10 @@ def test_ride_command_bad_input(tmp_path, capsys):
 
     for argv, match in ((["--track", "fra:9"], "FRA track class"),
                         (["--speeds", "1:x:2"], "LO:HI:N"),
-                        (["--distance", "-5"], "--distance")):
+                        (["--distance", "-5"], "--distance"),
+                        (["--vehicle", "manchester", "--param", "primary=viscous", "--track",
+                          "fra:4", "--speeds", "10"],
+                         "manchester with primary=viscous has no friction elements")):
         with pytest.raises(SystemExit) as e:
             main(["ride", "--vehicle", "y25", "--out", str(tmp_path / "r")] + argv)
         err = capsys.readouterr().err

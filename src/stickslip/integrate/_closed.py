@@ -299,6 +299,14 @@ def taylor(AdT, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2, acc):
 # event functions at a point: value and slope, the deflated exclusion test
 # ---------------------------------------------------------------------------------------------
 @njit(cache=True, inline="always")
+def harmonic_vd(Es, slot, e, sv, om, k):
+    """Harmonic k's term of event function e and of its time derivative (`value_slope`)."""
+    a = Es[slot, e, 2 * k]
+    b = Es[slot, e, 2 * k + 1]
+    return a * sv[2 * k] + b * sv[2 * k + 1], om[k] * (a * sv[2 * k + 1] - b * sv[2 * k])
+
+
+@njit(cache=True, inline="always")
 def value_slope(Ex, Es, Dr, slot, e, x, sv, om, nx):
     """Event function e and its time derivative at the closed state x, harmonics sv (the
     harmonics in two partial sums each, even and odd ones, like `dot`)."""
@@ -311,20 +319,17 @@ def value_slope(Ex, Es, Dr, slot, e, x, sv, om, nx):
     N = om.size
     k = 0
     while k + 2 <= N:
-        a = Es[slot, e, 2 * k]
-        b = Es[slot, e, 2 * k + 1]
-        v0 += a * sv[2 * k] + b * sv[2 * k + 1]
-        d0 += om[k] * (a * sv[2 * k + 1] - b * sv[2 * k])
-        a = Es[slot, e, 2 * k + 2]
-        b = Es[slot, e, 2 * k + 3]
-        v1 += a * sv[2 * k + 2] + b * sv[2 * k + 3]
-        d1 += om[k + 1] * (a * sv[2 * k + 3] - b * sv[2 * k + 2])
+        p, q = harmonic_vd(Es, slot, e, sv, om, k)
+        v0 += p
+        d0 += q
+        p, q = harmonic_vd(Es, slot, e, sv, om, k + 1)
+        v1 += p
+        d1 += q
         k += 2
     if k < N:
-        a = Es[slot, e, 2 * k]
-        b = Es[slot, e, 2 * k + 1]
-        v0 += a * sv[2 * k] + b * sv[2 * k + 1]
-        d0 += om[k] * (a * sv[2 * k + 1] - b * sv[2 * k])
+        p, q = harmonic_vd(Es, slot, e, sv, om, k)
+        v0 += p
+        d0 += q
     return v + (v0 + v1), d + (d0 + d1)
 
 
@@ -393,38 +398,24 @@ def excluded(Es, Ea, Dr, M2h, M4h, slot, e, x, sv, om, xbar, h, nx, ga, da, gb, 
 @njit(cache=True, inline="always")
 def taylor_bound(X, K, nx, xbar):
     """``xbar = sum_k |X[k]|`` (with a margin for its rounding): a bound of |x| over the cell
-    (``x(t_a + sigma h) = sum_k X[k] sigma^k``, 0 <= sigma <= 1). Summed term by term over
-    the whole vector (`taylor_sum`)."""
-    for i in range(nx):
-        xbar[i] = abs(X[K - 1, i])
-    for k in range(K - 2, -1, -1):
-        for i in range(nx):
-            xbar[i] += abs(X[k, i])
+    (``x(t_a + sigma h) = sum_k X[k] sigma^k``, 0 <= sigma <= 1)."""
+    taylor_at(X, K, nx, 1.0, True, xbar)
     for i in range(nx):
         xbar[i] *= 1.000001
 
 
 @njit(cache=True, inline="always")
-def taylor_sum(X, K, nx, out):
-    """``out = sum_k X[k]`` (the state at the cell end), highest term first, term by term
-    over the whole vector: each state's sum is one chain of K dependent additions, and the
-    nx chains run side by side (vector operations) instead of one after another."""
-    for i in range(nx):
-        out[i] = X[K - 1, i]
-    for k in range(K - 2, -1, -1):
-        for i in range(nx):
-            out[i] += X[k, i]
-
-
-@njit(cache=True, inline="always")
-def taylor_at(X, K, n, s, out):
-    """``out[i] = sum_k X[k, i] s^k`` for i < n: Horner's rule, term by term over the vector
-    (`taylor_sum`)."""
+def taylor_at(X, K, n, s, absolute, out):
+    """``out[i] = sum_k X[k, i] s^k`` for i < n (``|X[k, i]|`` where `absolute`, a literal
+    flag): Horner's rule, highest term first, term by term over the whole vector -- each
+    entry's sum is one chain of K dependent steps, and the n chains run side by side (vector
+    operations) instead of one after another. At ``s = 1`` it is the plain sum, the same
+    numbers (``out * 1.0`` is exact)."""
     for i in range(n):
-        out[i] = X[K - 1, i]
+        out[i] = abs(X[K - 1, i]) if absolute else X[K - 1, i]
     for k in range(K - 2, -1, -1):
         for i in range(n):
-            out[i] = out[i] * s + X[k, i]
+            out[i] = out[i] * s + (abs(X[k, i]) if absolute else X[k, i])
 
 
 # ---------------------------------------------------------------------------------------------
@@ -669,7 +660,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
             K = taylor(AdT, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2, acc)
             counters[7] += 1
             spent[slot] += K * nx * nx
-            taylor_sum(X, K, nx, xb)
+            taylor_at(X, K, nx, 1.0, False, xb)
             taylor_bound(X, K, nx, xbar)
             set_harmonics(om, tb, sb)
         if R > 0:
@@ -748,7 +739,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
                             srow[2 * k] = a * rc[k] + b * rs[k]
                             srow[2 * k + 1] = b * rc[k] - a * rs[k]
                     sq = (tj - t) / h
-                    taylor_at(X, K, n2, sq, yr)
+                    taylor_at(X, K, n2, sq, False, yr)
                     for i in range(n2):
                         ys[nrow + nj, i] = yr[i] + dot(Pi[slot, i], srow, nsw, 0, False, False)
                     ts[nrow + nj] = tj
@@ -762,7 +753,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
             kg += nj
         if sig >= 0.0:
             # ---- the event: the state there, and which functions fire together -------------
-            taylor_at(X, K, nx, sig, xb)
+            taylor_at(X, K, nx, sig, False, xb)
             set_harmonics(om, te, sb)
             tsb[0] = te
             # those whose polynomial is, at the root, within its own rounding plus its slope

@@ -5,11 +5,13 @@ velocities (exactly 0 while stuck) and the friction forces of the row's mode. `e
 integrates the powers (track input ``sum F_e beta_e . u'``, friction ``sum Ff_j vrel_j``,
 viscous ``sum c_d vrel_d^2``) over every row interval: it propagates the row's state in the
 interval's mode with the closed form (pieces no longer than a cell, split at the input's knots)
-and integrates the powers by 12-point Gauss-Legendre on each piece -- for an integrand analytic
-on the piece and varying by at most 0.5 rad of its fastest component, exact to rounding.
+and integrates the powers by Gauss-Legendre on each piece, with the fewest of 4, 6, 8 or 12
+points whose remainder bound is below rounding (`gauss_rules`).
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from numba import njit
@@ -20,9 +22,33 @@ from ._poly import KMAX
 from ._modes import (
     STICK, build_mode, fill_input, fill_z_row, find_slot, new_mode_cache, slip_columns,
 )
+from ._trig import harmonics_into
 from .contracts import ExactRows
 
 SLOTS = 32
+#: the Gauss-Legendre rules `exact_works` chooses from, and the largest remainder it accepts
+#: relative to ``h max|p|``
+GAUSS_POINTS = (4, 6, 8, 12)
+GAUSS_TOL = 1e-22
+
+
+def gauss_rules():
+    """``(x, w, n, c)``: the nodes and weights of the `GAUSS_POINTS`-point rules on [-1, 1]
+    (rows, zero-padded), their point counts, and their remainder constants: an n-point rule
+    on a piece of length h errs by ``c_n h^(2n+1) max|p^(2n)|``, ``c_n = (n!)^4 / ((2n + 1)
+    ((2n)!)^3)``. A power is a product of two of the mode's signals, each a sum of
+    exponentials and harmonics of rates up to ``w = max(rho, w_max)``: its 2n-th derivative is
+    at most ``(2 w)^(2n)`` times its scale, so the rule with ``c_n (2 w h)^(2n) <=
+    GAUSS_TOL`` is exact to rounding (with 1e5 to spare for signals whose terms cancel). On a
+    cell (w h <= 0.5) 12 points always qualify (8.8e-39); on the seed's 1 ms rows 6 do."""
+    k = len(GAUSS_POINTS)
+    x = np.zeros((k, max(GAUSS_POINTS)))
+    w = np.zeros_like(x)
+    c = np.zeros(k)
+    for i, n in enumerate(GAUSS_POINTS):
+        x[i, :n], w[i, :n] = np.polynomial.legendre.leggauss(n)
+        c[i] = math.factorial(n) ** 4 / ((2 * n + 1) * math.factorial(2 * n) ** 3)
+    return x, w, np.array(GAUSS_POINTS, np.int64), c
 
 
 @njit(cache=True)
@@ -40,6 +66,7 @@ def exact_rows(em, ki, ts, ys, modes):
     Ls, Gz, vd = em.Ls, em.Gz, em.vd
     om, Om, knots, coef, delays = ki.om, ki.Om, ki.knots, ki.coef, ki.delays
     z = np.zeros(nz)
+    sv = np.zeros(2 * om.size)
     u = np.empty((N, r))
     du = np.empty((N, r))
     acc = np.empty((N, n))
@@ -53,7 +80,7 @@ def exact_rows(em, ki, ts, ys, modes):
         for j in range(m):
             mode[j] = modes[row, j]
             same = same and mode[j] == prev[j]
-        fill_z_row(ts, ys, row, n2, om, Om, knots, coef, delays, z)
+        fill_z_row(ts, ys, row, n2, om, Om, knots, coef, delays, z, sv)
         if vd != 0:
             slip_columns(em, z, mode)
         if not same:  # modes hold over many rows: look the mode up only when it changes
@@ -129,8 +156,9 @@ def _powers(m, Vf, Gz, Tf, Tv, Dv, cd, z, slot, F, mode, out):
 
 
 @njit(cache=True)
-def exact_works(em, ki, ci, ts, ys, modes, t_span, gl_x, gl_w):
-    """Cumulative works (N, 3) in J: track, friction, viscous (module docstring)."""
+def exact_works(em, ki, ci, ts, ys, modes, t_span, gl_x, gl_w, gl_n, gl_c):
+    """Cumulative works (N, 3) in J: track, friction, viscous (module docstring; ``gl_*``:
+    `gauss_rules`)."""
     n = em.n
     m = em.m
     nz = em.nz
@@ -151,15 +179,39 @@ def exact_works(em, ki, ci, ts, ys, modes, t_span, gl_x, gl_w):
     sn = np.zeros(nsw)
     pw = np.zeros(3)
     mode = np.zeros(max(m, 1), np.int8)
-    # the arrays read out of their tuples once (`fill_z_row`)
+    kc = np.zeros(max(ci.bk.shape[0], 1), np.int64)  # `_closed_data.knot_search`'s hints
+    row = 0
+    while True:  # the rows, until a row's mode has to be built (which allocates)
+        row, slot = _work_rows(em, ki, ci, ts, ys, modes, gl_x, gl_w, gl_n, gl_c, mc, cc, works,
+                               z, x, X, acc, sv, sn, pw, mode, kc, row)
+        if row < 0:
+            return works
+        build_mode(mode, em, slot, mc)
+        CD.mode_closed(slot, em, ci, mc, cc, t_span)
+
+
+@njit(cache=True, _nrt=False)
+def _work_rows(em, ki, ci, ts, ys, modes, gl_x, gl_w, gl_n, gl_c, mc, cc, works, z, x, X, acc,
+               sv, sn, pw, mode, kc, row0):
+    """`exact_works`' loop over the row intervals from ``row0``: returns ``(-1, -1)`` when
+    done, or the row whose mode is not cached and the slot reserved for it (``mode`` set):
+    the caller builds it and calls again from that row. Compiled without reference counting
+    (it allocates nothing): with it, each call of a compiled helper cost an atomic increment
+    and decrement per array passed."""
+    n = em.n
+    m = em.m
+    n2 = 2 * n
+    N = ts.size
+    R = ci.R
+    nx = n2 + 1 + 4 * R
+    nsw = 2 * ci.om.size
     om, Om, knots, coef, delays = ki.om, ki.Om, ki.knots, ki.coef, ki.delays
     bk, ccoef = ci.bk, ci.coef
-    kc = np.zeros(max(bk.shape[0], 1), np.int64)  # `_closed_data.knot_search`'s hints
     F, vd = mc.F, em.vd
     Vf, Gz, Tf, Tv, Dv, cd = em.Vf, em.Gz, em.Tf, em.Tv, em.Dv, em.cd
-    AdT, Br, taylor_only, wmax, Pi, hcell = (cc.AdT, cc.Br, cc.taylor_only, cc.wmax, cc.Pi,
-                                             cc.hcell)
-    for row in range(N - 1):
+    AdT, Br, taylor_only, wmax, Pi, hcell, rho = (cc.AdT, cc.Br, cc.taylor_only, cc.wmax,
+                                                  cc.Pi, cc.hcell, cc.rho)
+    for row in range(row0, N - 1):
         for c_ in range(3):
             works[row + 1, c_] = works[row, c_]
         ta = ts[row]
@@ -170,10 +222,9 @@ def exact_works(em, ki, ci, ts, ys, modes, t_span, gl_x, gl_w):
             mode[j] = modes[row, j]
         slot, found = find_slot(mode, m, mc)
         if not found:
-            build_mode(mode, em, slot, mc)
-            CD.mode_closed(slot, em, ci, mc, cc, t_span)
+            return row, slot
         # the closed state at the row
-        CD.set_harmonics(om, ta, sv)
+        harmonics_into(om, ta, sv)
         for i in range(n2):
             s = ys[row, i]
             for k in range(nsw):
@@ -188,29 +239,33 @@ def exact_works(em, ki, ci, ts, ys, modes, t_span, gl_x, gl_w):
                 te = min(te, CD.next_knot(R, bk, t, kc))
             h = te - t
             K = CL.taylor(AdT, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2, acc)
-            for q in range(gl_x.size):
-                sq = 0.5 * (gl_x[q] + 1.0)
+            th = 2.0 * max(rho[slot], wmax[slot]) * h
+            g = 0
+            while g + 1 < gl_n.size and gl_c[g] * th ** (2 * gl_n[g]) > GAUSS_TOL:
+                g += 1
+            for q in range(gl_n[g]):
+                sq = 0.5 * (gl_x[g, q] + 1.0)
                 tq = t + sq * h
-                CD.set_harmonics(om, tq, sn)
+                harmonics_into(om, tq, sn)
                 for i in range(n2):
                     v = CL.pval_col(X, K, i, sq)
                     for k in range(nsw):
                         v += Pi[slot, i, k] * sn[k]
                     z[i] = v
-                fill_input(tq, om, Om, knots, coef, delays, z, n2)
+                fill_input(tq, om, Om, knots, coef, delays, z, n2, True, sn)
                 if vd != 0:
                     slip_columns(em, z, mode)
                 _powers(m, Vf, Gz, Tf, Tv, Dv, cd, z, slot, F, mode, pw)
                 for c_ in range(3):
-                    works[row + 1, c_] += 0.5 * h * gl_w[q] * pw[c_]
+                    works[row + 1, c_] += 0.5 * h * gl_w[g, q] * pw[c_]
             # on to the next piece: the state at its start (the generator exact at knots)
             for i in range(nx):
                 x[i] = CL.pval_col(X, K, i, 1.0)
             t = te
-            CD.set_harmonics(om, t, sv)
+            harmonics_into(om, t, sv)
             if R > 0:
                 CD.poly_state(R, bk, ccoef, t, x, n2, False, kc)
-    return works
+    return -1, -1
 
 
 @njit(cache=True)
@@ -225,6 +280,7 @@ def row_works(em, ki, ts, ys, modes):
     N = ts.size
     mc = new_mode_cache(n, m, nz, SLOTS)
     z = np.zeros(nz)
+    sv = np.zeros(2 * ki.om.size)
     pw = np.zeros(3)
     prev = np.zeros(3)
     works = np.zeros((N, 3))
@@ -238,7 +294,7 @@ def row_works(em, ki, ts, ys, modes):
         slot, found = find_slot(mode, m, mc)
         if not found:
             build_mode(mode, em, slot, mc)
-        fill_z_row(ts, ys, row, n2, om, Om, knots, coef, delays, z)
+        fill_z_row(ts, ys, row, n2, om, Om, knots, coef, delays, z, sv)
         if vd != 0:
             slip_columns(em, z, mode)
         _powers(m, Vf, Gz, Tf, Tv, Dv, cd, z, slot, F, mode, pw)

@@ -25,9 +25,10 @@ import numpy as np
 from numba import njit
 
 from ._box import box_solve
-from ._inputs import input_eval, input_eval_piece
+from ._inputs import input_eval_piece
 from ._laws import learned_magnitude, relative_displacement, stribeck_drop
 from ._linalg import solve_multi, weighted_pinv
+from ._trig import harmonics_into
 
 STICK = 0
 LIFTED = 2
@@ -105,20 +106,25 @@ def reset_mode_cache(mc):
 
 
 @njit(cache=True, inline="always")
-def fill_z_row(ts, ys, row, n2, om, Om, knots, coef, delays, z):
+def fill_z_row(ts, ys, row, n2, om, Om, knots, coef, delays, z, s):
     """`fill_z` at row ``row`` of a run's rows, without the slip columns, the input's arrays
     passed in: a loop over rows reads them out of their tuple once (each read is an atomic
-    reference count: inside the loop they were three quarters of the time)."""
+    reference count: inside the loop they were three quarters of the time). ``s``: room for
+    the harmonics (`fill_input`)."""
     for i in range(n2):
         z[i] = ys[row, i]
-    fill_input(ts[row], om, Om, knots, coef, delays, z, n2)
+    fill_input(ts[row], om, Om, knots, coef, delays, z, n2, False, s)
 
 
 @njit(cache=True, inline="always")
-def fill_input(t, om, Om, knots, coef, delays, z, n2):
+def fill_input(t, om, Om, knots, coef, delays, z, n2, given, s):
     """The input part of `fill_z` (z's state part already set), the input's arrays passed in
-    (`fill_z_row`)."""
-    input_eval(om, Om, knots, coef, delays, t, z, n2)
+    (`fill_z_row`), the harmonics at t in ``s`` where `given`, else computed there by
+    `_trig.harmonics_into` -- one vectorized loop: the scalar sine and cosine of each harmonic
+    in turn were four fifths of a 100-harmonic run's rows (the same numbers)."""
+    if not given:
+        harmonics_into(om, t, s)
+    input_eval_piece(om, Om, knots, coef, delays, t, t, True, s, z, n2)
     z[z.size - 1] = 1.0
 
 

@@ -63,6 +63,14 @@ def sin_cos(x):
 @njit(cache=True, _nrt=False)
 def harmonics_at(om, t, s):
     """``s[2k] = sin(om[k] t)``, ``s[2k + 1] = cos(om[k] t)`` for every harmonic."""
+    harmonics_into(om, t, s)
+
+
+@njit(cache=True, inline="always")
+def harmonics_into(om, t, s):
+    """`harmonics_at` inlined: in a loop compiled with reference counting, each call of a
+    compiled function passing arrays costs an atomic increment and decrement per array --
+    three times the sines' own cost on the seed's rows (perf)."""
     big = 0.0
     for k in range(om.size):
         big = max(big, abs(om[k]))

@@ -93,8 +93,8 @@ def solve(system, excitation, treatment, s) -> RunOutput:
     def works():  # on first access of Result.work (exact integrals over every row interval)
         if em.vd:  # nonlinear slip modes: the trapezoid over the rows
             return ER.row_works(em, ki, run.ts, run.ys, run.modes)
-        gx, gw = np.polynomial.legendre.leggauss(12)
-        return ER.exact_works(em, ki, ci, run.ts, run.ys, run.modes, s.t1 - s.t0, gx, gw)
+        return ER.exact_works(em, ki, ci, run.ts, run.ys, run.modes, s.t1 - s.t0,
+                              *ER.gauss_rules())
 
     settings = {"propagation": prop if prop == "numerical" else "expm", "dt_out": tr.dt_out,
                 "record": s.record, "counters": counters}

@@ -25,7 +25,6 @@ from ._modes import (
 from ._trig import harmonics_into
 from .contracts import ExactRows
 
-SLOTS = 32
 #: the Gauss-Legendre rules `exact_works` chooses from, and the largest remainder it accepts
 #: relative to ``h max|p|``
 GAUSS_POINTS = (4, 6, 8, 12)
@@ -52,21 +51,17 @@ def gauss_rules():
 
 
 @njit(cache=True)
-def exact_rows(em, ki, ts, ys, modes):
-    """``ExactRows`` (work empty) at every row: u, u', accelerations, vrel, Ff."""
+def exact_rows(em, ki, ts, ys, modes, slots):
+    """``ExactRows`` (work empty) at every row: u, u', accelerations, vrel, Ff (``slots``:
+    the modes cached, as many as the solve's: with 32 the 6-DOF vehicle built its 196 modes
+    608 times over)."""
     n = em.n
     m = em.m
     r = em.r
-    nz = em.nz
-    n2 = 2 * n
     N = ts.size
-    mc = new_mode_cache(n, m, nz, SLOTS)
-    F, Acc = mc.F, mc.Acc
-    # the arrays read out of their tuples once (`fill_z_row`)
-    Ls, Gz, vd = em.Ls, em.Gz, em.vd
-    om, Om, knots, coef, delays = ki.om, ki.Om, ki.knots, ki.coef, ki.delays
-    z = np.zeros(nz)
-    sv = np.zeros(2 * om.size)
+    mc = new_mode_cache(n, m, em.nz, slots)
+    z = np.zeros(em.nz)
+    sv = np.zeros(2 * ki.om.size)
     u = np.empty((N, r))
     du = np.empty((N, r))
     acc = np.empty((N, n))
@@ -74,8 +69,33 @@ def exact_rows(em, ki, ts, ys, modes):
     Ff = np.empty((N, m))
     mode = np.zeros(max(m, 1), np.int8)
     prev = np.zeros(max(m, 1), np.int8)
+    row = 0
     slot = -1
-    for row in range(N):
+    while row < N:  # the rows, until a row's mode has to be built (which allocates)
+        row, slot, build = _row_values(em, ki, mc, ts, ys, modes, z, sv, mode, prev, u, du,
+                                       acc, vrel, Ff, row, slot)
+        if build:
+            build_mode(mode, em, slot, mc)
+    return ExactRows(u, du, acc, vrel, Ff, np.zeros((0, 3)))
+
+
+@njit(cache=True, _nrt=False)
+def _row_values(em, ki, mc, ts, ys, modes, z, sv, mode, prev, u, du, acc, vrel, Ff, row0, slot):
+    """`exact_rows`' loop from ``row0`` in the mode of ``slot``: returns ``(N, slot, False)``
+    when done, or ``(row, slot, True)`` when the mode of that row (``mode``) is not cached
+    and ``slot`` is reserved for it: the caller builds it and calls again from that row.
+    Compiled without reference counting (it allocates nothing): with it, each inlined
+    helper given an array cost an atomic increment and decrement."""
+    n = em.n
+    m = em.m
+    r = em.r
+    nz = em.nz
+    n2 = 2 * n
+    N = ts.size
+    F, Acc = mc.F, mc.Acc
+    Ls, Gz, vd = em.Ls, em.Gz, em.vd
+    om, Om, knots, coef, delays = ki.om, ki.Om, ki.knots, ki.coef, ki.delays
+    for row in range(row0, N):
         same = slot >= 0
         for j in range(m):
             mode[j] = modes[row, j]
@@ -85,38 +105,27 @@ def exact_rows(em, ki, ts, ys, modes):
             slip_columns(em, z, mode)
         if not same:  # modes hold over many rows: look the mode up only when it changes
             slot, found = find_slot(mode, m, mc)
-            if not found:
-                build_mode(mode, em, slot, mc)
             for j in range(m):
                 prev[j] = mode[j]
+            if not found:
+                return row, slot, True
         for i in range(r):
             u[row, i] = z[n2 + i]
             du[row, i] = z[n2 + r + i]
         for i in range(n):
-            s = 0.0
-            for k in range(nz):
-                s += Acc[slot, i, k] * z[k]
-            acc[row, i] = s
+            acc[row, i] = CL.dot(Acc[slot, i], z, nz, 0, False, False)
         for j in range(m):
-            f = 0.0
-            for k in range(nz):
-                f += F[slot, j, k] * z[k]
+            f = CL.dot(F[slot, j], z, nz, 0, False, False)
             if mode[j] == STICK:
                 # a stick force is within its limit by construction and equals it at breakaway;
                 # clip the rounding (~1e-13 relative) so that |Ff| <= limit holds exactly
-                lim = 0.0
-                for k in range(nz):
-                    lim += Ls[j, k] * z[k]
-                lim = max(lim, 0.0)
+                lim = max(CL.dot(Ls[j], z, nz, 0, False, False), 0.0)
                 f = min(max(f, -lim), lim)
                 vrel[row, j] = 0.0
             else:
-                g = 0.0
-                for k in range(nz):
-                    g += Gz[j, k] * z[k]
-                vrel[row, j] = g
+                vrel[row, j] = CL.dot(Gz[j], z, nz, 0, False, False)
             Ff[row, j] = f
-    return ExactRows(u, du, acc, vrel, Ff, np.zeros((0, 3)))
+    return N, slot, False
 
 
 @njit(cache=True, inline="always")
@@ -156,9 +165,9 @@ def _powers(m, Vf, Gz, Tf, Tv, Dv, cd, z, slot, F, mode, out):
 
 
 @njit(cache=True)
-def exact_works(em, ki, ci, ts, ys, modes, t_span, gl_x, gl_w, gl_n, gl_c):
-    """Cumulative works (N, 3) in J: track, friction, viscous (module docstring; ``gl_*``:
-    `gauss_rules`)."""
+def exact_works(em, ki, ci, ts, ys, modes, t_span, slots, gl_x, gl_w, gl_n, gl_c):
+    """Cumulative works (N, 3) in J: track, friction, viscous (module docstring; ``slots``:
+    `exact_rows`'; ``gl_*``: `gauss_rules`)."""
     n = em.n
     m = em.m
     nz = em.nz
@@ -168,8 +177,8 @@ def exact_works(em, ki, ci, ts, ys, modes, t_span, gl_x, gl_w, gl_n, gl_c):
     nx = n2 + 1 + 4 * R
     nsw = 2 * ci.om.size
     ne = max(3 * m, 1)
-    mc = new_mode_cache(n, m, nz, SLOTS)
-    cc = CD.new_closed_cache(SLOTS, 1, nx, n2, ci.om.size, ne, 1)
+    mc = new_mode_cache(n, m, nz, slots)
+    cc = CD.new_closed_cache(slots, 1, nx, n2, ci.om.size, ne, 1)
     works = np.zeros((N, 3))
     z = np.zeros(nz)
     x = np.zeros(nx)
@@ -225,11 +234,10 @@ def _work_rows(em, ki, ci, ts, ys, modes, gl_x, gl_w, gl_n, gl_c, mc, cc, works,
             return row, slot
         # the closed state at the row
         harmonics_into(om, ta, sv)
+        # (the sums over the harmonics in `_closed.dot`'s four partial sums: with 200
+        # harmonics one chain of dependent additions per entry was most of the time)
         for i in range(n2):
-            s = ys[row, i]
-            for k in range(nsw):
-                s -= Pi[slot, i, k] * sv[k]
-            x[i] = s
+            x[i] = ys[row, i] - CL.dot(Pi[slot, i], sv, nsw, 0, False, False)
         x[n2] = 1.0
         CD.poly_state(R, bk, ccoef, ta, x, n2, False, kc)
         t = ta
@@ -248,10 +256,8 @@ def _work_rows(em, ki, ci, ts, ys, modes, gl_x, gl_w, gl_n, gl_c, mc, cc, works,
                 tq = t + sq * h
                 harmonics_into(om, tq, sn)
                 for i in range(n2):
-                    v = CL.pval_col(X, K, i, sq)
-                    for k in range(nsw):
-                        v += Pi[slot, i, k] * sn[k]
-                    z[i] = v
+                    z[i] = CL.pval_col(X, K, i, sq) + CL.dot(Pi[slot, i], sn, nsw, 0, False,
+                                                             False)
                 fill_input(tq, om, Om, knots, coef, delays, z, n2, True, sn)
                 if vd != 0:
                     slip_columns(em, z, mode)
@@ -269,7 +275,7 @@ def _work_rows(em, ki, ci, ts, ys, modes, gl_x, gl_w, gl_n, gl_c, mc, cc, works,
 
 
 @njit(cache=True)
-def row_works(em, ki, ts, ys, modes):
+def row_works(em, ki, ts, ys, modes, slots):
     """Cumulative works (N, 3) in J by the trapezoid rule over the rows: for nonlinear slip
     modes (Stribeck, viscous, learned), which the exact integrals of `exact_works` cannot follow
     (second order in the output interval)."""
@@ -278,7 +284,7 @@ def row_works(em, ki, ts, ys, modes):
     nz = em.nz
     n2 = 2 * n
     N = ts.size
-    mc = new_mode_cache(n, m, nz, SLOTS)
+    mc = new_mode_cache(n, m, nz, slots)
     z = np.zeros(nz)
     sv = np.zeros(2 * ki.om.size)
     pw = np.zeros(3)

@@ -12,6 +12,39 @@ import numpy as np
 from numba import njit
 
 
+#: `row_dot`: up to this many terms one chain of additions, beyond it four partial sums
+SHORT = 8
+
+
+@njit(cache=True, inline="always")
+def row_dot(A, i, v, n):
+    """``sum_k A[i, k] v[k]`` (k < n), the row indexed in place (in code compiled with
+    reference counting a row view costs two atomic operations): one chain of additions up to
+    `SHORT` terms, else four partial sums (every fourth term each) added pairwise -- one chain
+    waits on each addition, four run side by side. Plain IEEE arithmetic in a fixed order: the
+    same numbers on every machine (`_closed.dot` for rows passed as views)."""
+    if n <= SHORT:
+        s = 0.0
+        for k in range(n):
+            s += A[i, k] * v[k]
+        return s
+    s0 = 0.0
+    s1 = 0.0
+    s2 = 0.0
+    s3 = 0.0
+    k = 0
+    while k + 4 <= n:
+        s0 += A[i, k] * v[k]
+        s1 += A[i, k + 1] * v[k + 1]
+        s2 += A[i, k + 2] * v[k + 2]
+        s3 += A[i, k + 3] * v[k + 3]
+        k += 4
+    while k < n:
+        s0 += A[i, k] * v[k]
+        k += 1
+    return (s0 + s1) + (s2 + s3)
+
+
 @njit(cache=True)
 def matmul(A, B, C):
     """``C = A @ B`` (C must not alias A or B)."""

@@ -25,9 +25,9 @@ import numpy as np
 from numba import njit
 
 from ._box import box_solve
-from ._inputs import input_eval_piece
+from ._inputs import input_eval_piece, input_poly
 from ._laws import learned_magnitude, relative_displacement, stribeck_drop
-from ._linalg import solve_multi, weighted_pinv
+from ._linalg import row_dot, solve_multi, weighted_pinv
 from ._trig import harmonics_into
 
 STICK = 0
@@ -119,12 +119,17 @@ def fill_z_row(ts, ys, row, n2, om, Om, knots, coef, delays, z, s):
 @njit(cache=True, inline="always")
 def fill_input(t, om, Om, knots, coef, delays, z, n2, given, s):
     """The input part of `fill_z` (z's state part already set), the input's arrays passed in
-    (`fill_z_row`), the harmonics at t in ``s`` where `given`, else computed there by
-    `_trig.harmonics_into` -- one vectorized loop: the scalar sine and cosine of each harmonic
-    in turn were four fifths of a 100-harmonic run's rows (the same numbers)."""
+    (`fill_z_row`), for the rows and works outside the solve: the harmonics at t in ``s``
+    where `given`, else computed there by `_trig.harmonics_into` (one vectorized loop: the
+    scalar sine and cosine of each harmonic in turn were four fifths of a 100-harmonic run's
+    rows), each channel's u, u', u'' as a row of ``Om`` times s (`_linalg.row_dot`'s partial
+    sums: 200 harmonics on four channels were 9 600 additions through memory per row)."""
     if not given:
         harmonics_into(om, t, s)
-    input_eval_piece(om, Om, knots, coef, delays, t, t, True, s, z, n2)
+    nsw = 2 * om.size
+    for i in range(Om.shape[0]):
+        z[n2 + i] = row_dot(Om, i, s, nsw)
+    input_poly(knots, coef, delays, t, t, z, n2)
     z[z.size - 1] = 1.0
 
 

@@ -86,14 +86,15 @@ def solve(system, excitation, treatment, s) -> RunOutput:
     tic = time.perf_counter()
     run = kernel(*args, s.t0, s.t1, y0, tr.dt_out, s.record, *rest)
     wall = time.perf_counter() - tic
-    rows = ER.exact_rows(em, ki, run.ts, run.ys, run.modes)
+    slots = cache_slots(em, ci, s.record)[0]  # (the rows' and works' mode caches)
+    rows = ER.exact_rows(em, ki, run.ts, run.ys, run.modes, slots)
     counters = dict(zip(EXACT_COUNTERS, (int(c) for c in run.counters)))
     counters.update(zip(EXACT_DIAG, (float(d) for d in run.diag)))
 
     def works():  # on first access of Result.work (exact integrals over every row interval)
         if em.vd:  # nonlinear slip modes: the trapezoid over the rows
-            return ER.row_works(em, ki, run.ts, run.ys, run.modes)
-        return ER.exact_works(em, ki, ci, run.ts, run.ys, run.modes, s.t1 - s.t0,
+            return ER.row_works(em, ki, run.ts, run.ys, run.modes, slots)
+        return ER.exact_works(em, ki, ci, run.ts, run.ys, run.modes, s.t1 - s.t0, slots,
                               *ER.gauss_rules())
 
     settings = {"propagation": prop if prop == "numerical" else "expm", "dt_out": tr.dt_out,

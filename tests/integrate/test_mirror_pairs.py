@@ -1,0 +1,70 @@
+"""A left-right symmetric vehicle: mirror friction elements switch at the same instants.
+
+The three-piece wagon's left and right side frames get the same rail profile, so in exact
+arithmetic the left and right wedges are mirror images: each event of a left wedge has its
+right twin at the same instant, and the left and right side frames move alike. In floating
+point the twins' roots are a rounding apart, found jointly or one after the other -- the
+degenerate case a per-element event rule can get wrong (static = kinetic friction, so a
+breakaway starts with zero relative acceleration).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from stickslip import Exact, Harmonic, HarmonicSum, simulate
+from stickslip.model.vehicles import three_piece_wagon
+
+T_END = 10.0
+
+
+def track():
+    """40 harmonics 0.5-20 Hz, log-spaced, amplitudes ~ 1/f, 3 mm rms, fixed random phases
+    (the freight benchmark's track)."""
+    rng = np.random.default_rng(1)
+    f = np.geomspace(0.5, 20.0, 40)
+    a = 1.0 / f
+    a *= 0.003 * np.sqrt(2.0) / np.sqrt((a ** 2).sum())
+    ph = rng.uniform(0, 2 * np.pi, 40)
+    return HarmonicSum(tuple(Harmonic(float(ai), float(2 * np.pi * fi), float(p))
+                             for ai, fi, p in zip(a, f, ph)))
+
+
+def mirror_index(names):
+    swap = {"left": "right", "right": "left"}
+    out = []
+    for n in names:
+        side = "left" if "left" in n else "right"
+        out.append(names.index(n.replace(side, swap[side])))
+    return out
+
+
+@pytest.mark.parametrize("damping", ["variable", "constant"])
+@pytest.mark.parametrize("dt_out", [1e-3, 2e-3])
+def test_mirror_wedges_switch_together(damping, dt_out):
+    w = three_piece_wagon(damping=damping)
+    res = simulate(w, track(), Exact(dt_out=dt_out), t_span=T_END)
+    assert res.stats.n_events > 5000  # a run full of stick-slip (not a trivial pass)
+    mirror = mirror_index(list(w.friction_names))
+    ev = res.events
+    for e in ev:
+        twin = ev[(ev["element"] == mirror[e["element"]]) & (ev["kind"] == e["kind"])]
+        assert np.min(np.abs(twin["t"] - e["t"])) <= 1e-9, (e, w.friction_names)
+    # the side frames' bounce and pitch, left against right (DOFs named by their bodies)
+    desc = list(w.dof_descriptions)
+    for a_, b_ in (("front_left", "front_right"), ("rear_left", "rear_right")):
+        ia = [i for i, d in enumerate(desc) if d.startswith(a_ + " ")]
+        ib = [i for i, d in enumerate(desc) if d.startswith(b_ + " ")]
+        assert len(ia) == len(ib) == 2
+        assert np.abs(res.q[:, ia] - res.q[:, ib]).max() <= 1e-12
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "known: without output rows the cells end elsewhere, the rear a-wedges' twin breakaways at "
+    "t = 9.51003517434 s are found one after the other, and the selection alternates between "
+    "'left slips, right sticks' and its mirror until the Zeno guard stops the run"))
+def test_mirror_wedges_without_rows():
+    res = simulate(three_piece_wagon(), track(), Exact(), t_span=T_END, record=False,
+                   raise_on_failure=False)
+    assert res.stats.status == "success"

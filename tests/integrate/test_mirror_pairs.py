@@ -60,11 +60,43 @@ def test_mirror_wedges_switch_together(damping, dt_out):
         assert np.abs(res.q[:, ia] - res.q[:, ib]).max() <= 1e-12
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "known: without output rows the cells end elsewhere, the rear a-wedges' twin breakaways at "
-    "t = 9.51003517434 s are found one after the other, and the selection alternates between "
-    "'left slips, right sticks' and its mirror until the Zeno guard stops the run"))
+def net_switches(ev):
+    """The events less the switches undone at the same instant (a twin pair that breaks away,
+    comes to rest and breaks away again within 1e-9 s: a stick of zero duration, which moves
+    nothing): per element, an event that reverses the one before it at the same instant
+    cancels it."""
+    kept = []
+    for j in np.unique(ev["element"]):
+        stack = []
+        for e in ev[ev["element"] == j]:
+            if stack and abs(stack[-1]["t"] - e["t"]) <= 1e-9 and stack[-1]["kind"] != e["kind"]:
+                stack.pop()
+            else:
+                stack.append(e)
+        kept.extend(stack)
+    return kept
+
+
 def test_mirror_wedges_without_rows():
-    res = simulate(three_piece_wagon(), track(), Exact(), t_span=T_END, record=False,
-                   raise_on_failure=False)
-    assert res.stats.status == "success"
+    """Without rows the cells end elsewhere and the rear a-wedges' twin breakaways at
+    t = 9.510035 s are found one selection after the other: the first one's velocity must stay
+    a known root through the second selection at that instant (it once read a rounding-level
+    deceleration as "comes to rest", and the twins alternated between stick and slip until the
+    Zeno guard stopped the run). The same switches as with rows (up to sticks of zero duration
+    at one instant), the twins still mirrored, and the same final state."""
+    w = three_piece_wagon()
+    bare = simulate(w, track(), Exact(), t_span=T_END, record=False)
+    rows = simulate(w, track(), Exact(), t_span=T_END)
+    a, b = net_switches(bare.events), net_switches(rows.events)
+    assert len(a) == len(b) > 5000
+    ev = rows.events
+    for e in a:
+        same = ev[(ev["element"] == e["element"]) & (ev["kind"] == e["kind"])]
+        assert np.min(np.abs(same["t"] - e["t"])) <= 1e-9, e
+    mirror = mirror_index(list(w.friction_names))
+    ev = bare.events
+    for e in ev:
+        twin = ev[(ev["element"] == mirror[e["element"]]) & (ev["kind"] == e["kind"])]
+        assert np.min(np.abs(twin["t"] - e["t"])) <= 1e-9, e
+    assert np.abs(bare.q[-1] - rows.q[-1]).max() <= 1e-12
+    assert np.abs(bare.v[-1] - rows.v[-1]).max() <= 1e-10

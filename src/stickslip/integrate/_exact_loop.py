@@ -140,7 +140,7 @@ I_STATUS, I_SLOT, I_NROW, I_KG, I_NEV, I_CHATTER, I_RESUME, I_PENDING = 0, 1, 2,
 
 @njit(cache=True, inline="always")
 def _committed(em, mc, slot, mode, mode_prev, fired, z, y, Gi, gw, diag, ts, ys, ms, isev, nrow,
-               n2, m, t, record, kz):
+               n2, m, t, record, kz, tz):
     """After a switch, in the new mode's slot: the state projected onto its stick constraints,
     the event's second row, the restart's known roots. Returns the row count."""
     diag[0] = max(diag[0], project(z, slot, mode, em, Gi, gw))
@@ -149,31 +149,45 @@ def _committed(em, mc, slot, mode, mode_prev, fired, z, y, Gi, gw, diag, ts, ys,
     if record:
         _put_row(ts, ys, ms, isev, nrow, t, y, mode, n2, m, True)
         nrow += 1
-    _known_roots(em, mc, slot, mode, mode_prev, fired, z, kz)
+    _known_roots(em, mc, slot, mode, mode_prev, fired, z, kz, t, tz)
     return nrow
 
 
 @njit(cache=True, inline="always")
-def _known_roots(em, mc, slot, mode, mode_prev, fired, z, kz):
+def _known_roots(em, mc, slot, mode, mode_prev, fired, z, kz, t, tz):
     """The relative velocity of an element that just broke away or reversed starts at zero:
     its root here is known (deflated, not found again) -- unless an input's velocity jump drove
     it through rest (it then starts away from zero), or it touched down from lift-off while
     moving (its velocity is then whatever it is: deflating it made a false "comes to rest" root
-    where the velocity came back to its touchdown value)."""
+    where the velocity came back to its touchdown value). It stays known through further
+    selections at the same instant while the element slips on (``tz[j]``: the instant its
+    root is known at, NaN if none): mirror twins at their limits a rounding apart break away
+    one selection after the other, and the first one's velocity, no longer deflated at the
+    second, read a rounding-level deceleration as "comes to rest" -- the twins then
+    alternated between stick and slip until the Zeno guard stopped the run."""
     einfo = mc.einfo
+    for j in range(mode.size):
+        if not (tz[j] == t and mode[j] == mode_prev[j] and mode[j] != STICK
+                and mode[j] != LIFTED):
+            tz[j] = np.nan
     for e in range(mc.nev[slot]):
         j = einfo[slot, e, 0]
-        kz[e] = (einfo[slot, e, 1] == EV_ZERO and mode[j] != mode_prev[j]
-                 and (mode_prev[j] == STICK or fired[j] != FIRED_NONE)
-                 and fired[j] != FIRED_TORN
-                 and (mode_prev[j] != LIFTED or at_rest(em, j, z)))
+        if einfo[slot, e, 1] != EV_ZERO:
+            kz[e] = False
+            continue
+        kz[e] = (tz[j] == t) or (mode[j] != mode_prev[j]
+                                 and (mode_prev[j] == STICK or fired[j] != FIRED_NONE)
+                                 and fired[j] != FIRED_TORN
+                                 and (mode_prev[j] != LIFTED or at_rest(em, j, z)))
+        if kz[e]:
+            tz[j] = t
 
 
 @njit(cache=True, _nrt=False)
 def _events(em, ki, ci, t0, t1, dt_out, record, max_events, max_cells, max_chatter,
             chatter_window, mc, cc, cw, nw, rtol, atol, hmax, tab, closed, nint, ts, ys, ms,
-            isev, ev_t, ev_j, ev_k, counters, diag, z, y, za, kz, fire, torn, fb, ib, Gw, Fw,
-            aw, gw, mode, mode_new, mode_prev, fired, si, sf):
+            isev, ev_t, ev_j, ev_k, counters, diag, z, y, za, kz, tz, fire, torn, fb, ib, Gw,
+            Fw, aw, gw, mode, mode_new, mode_prev, fired, si, sf):
     """The event loop: advance to the next event, decide the modes there jointly, commit,
     restart -- until the end or a failure (`DONE`), or until it needs work that allocates: its
     arrays grown (`GROW_ROWS`, `GROW_EVENTS`), a new mode's slot built (`BUILD`, the switch
@@ -198,7 +212,7 @@ def _events(em, ki, ci, t0, t1, dt_out, record, max_events, max_cells, max_chatt
     if si[I_PENDING] != 0:  # a switch into a slot the caller has just built
         si[I_PENDING] = 0
         nrow = _committed(em, mc, slot, mode, mode_prev, fired, z, y, Gi, gw, diag, ts, ys, ms,
-                          isev, nrow, n2, m, t, record, kz)
+                          isev, nrow, n2, m, t, record, kz, tz)
         over = t >= t1
     while status == SUCCESS and not over:
         # room for every row this pass may write (the grid rows still to come and the event's
@@ -291,11 +305,11 @@ def _events(em, ki, ci, t0, t1, dt_out, record, max_events, max_cells, max_chatt
                 break
             counters[C_HITS] += 1
             nrow = _committed(em, mc, slot, mode, mode_prev, fired, z, y, Gi, gw, diag, ts, ys,
-                              ms, isev, nrow, n2, m, t, record, kz)
+                              ms, isev, nrow, n2, m, t, record, kz, tz)
         else:
             if record:
                 nrow -= 1  # nothing switched (a grazing contact): the row before is no event row
-            _known_roots(em, mc, slot, mode, mode_prev, fired, z, kz)
+            _known_roots(em, mc, slot, mode, mode_prev, fired, z, kz, t, tz)
         if t >= t1:
             break
     si[I_STATUS] = status
@@ -351,6 +365,7 @@ def _solve(kind, em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells, 
     y = y0.copy()
     za = np.zeros(ne_max, np.int8)
     kz = np.zeros(ne_max, np.bool_)
+    tz = np.full(mm, np.nan)
     fire = np.zeros(ne_max, np.bool_)
     torn = np.zeros(mm, np.bool_)
     fb = np.zeros((5, mm))
@@ -388,6 +403,8 @@ def _solve(kind, em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells, 
     for e in range(nev[slot]):
         j = einfo[slot, e, 0]
         kz[e] = einfo[slot, e, 1] == EV_ZERO and at_rest(em, j, z)
+        if kz[e]:
+            tz[j] = t
     _put_row(ts, ys, ms, isev, 0, t, y, mode, n2, m, False)
     # the loop's scalars, carried across its calls (it returns to have its arrays grown)
     si = np.array([status, slot, 1, 1, 0, 0, 0, 0], np.int64)  # nrow 1, next grid row 1
@@ -395,7 +412,7 @@ def _solve(kind, em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells, 
     while True:
         grow = _events(em, ki, ci, t0, t1, dt_out, record, max_events, max_cells, max_chatter,
                        chatter_window, mc, cc, cw, nw, rtol, atol, hmax, tab, closed, nint,
-                       ts, ys, ms, isev, ev_t, ev_j, ev_k, counters, diag, z, y, za, kz,
+                       ts, ys, ms, isev, ev_t, ev_j, ev_k, counters, diag, z, y, za, kz, tz,
                        fire, torn, fb, ib, Gw, Fw, aw, gw, mode, mode_new, mode_prev, fired,
                        si, sf)
         if grow == GROW_ROWS:

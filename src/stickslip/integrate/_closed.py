@@ -32,6 +32,7 @@ from ._closed_data import (
     CHEAP2, JMAX, knot_search, next_knot, poly_state, set_harmonics,
 )
 from ._inputs import SLOPE_ULPS, slope_scale
+from ._linalg import dot
 from ._modes import EV_ZERO, STICK, gridtime
 from ._trig import sin_cos
 from ._poly import (
@@ -66,52 +67,6 @@ def new_closed_work(nx, N, ne, R):
         z(KMAX), z(KMAX), z(160), z(ne), z(ne), z(ne), z(ne), z(ne), z(nx), z(N), z(N), z(N),
         z(R), z(N), z(N), z((nx - 1 - 4 * R) // 2), np.full(1, np.nan),
         np.zeros(max(R, 1), np.int64), z(nx))
-
-
-# ---------------------------------------------------------------------------------------------
-# dot products: beyond SHORT terms, four partial sums (every fourth term each), added pairwise
-# at the end. One sum is a chain of dependent additions, each waiting for the last (4 cycles
-# apiece); four chains run side by side, and the compiler packs them into one vector register.
-# Plain IEEE arithmetic in a fixed order (no fast-math flags): the same numbers on every
-# machine. A short sum (the seed's 5 states) stays one chain, as before the split
-# ---------------------------------------------------------------------------------------------
-SHORT = 8
-@njit(cache=True, inline="always")
-def term(a, b, abs_a, abs_b):
-    """``a b``, with ``|a|`` for a where `abs_a`, ``|b|`` for b where `abs_b`."""
-    if abs_a:
-        a = abs(a)
-    if abs_b:
-        b = abs(b)
-    return a * b
-
-
-@njit(cache=True, inline="always")
-def dot(u, v, n, off, abs_u, abs_v):
-    """``sum_i u[off + i] v[i]`` (i < n), with ``|u|`` where `abs_u` and ``|v|`` where `abs_v`
-    (literal flags: the compiler folds them once this is inlined). u and v are rows such as
-    ``A[a, b]`` or ``X[k]``: views cost nothing in the callers (`advance`, `enter`, compiled
-    without reference counting). ``|A x|`` is ``dot(A, x, n, 0, True, True)`` exactly."""
-    if n <= SHORT:
-        s = 0.0
-        for i in range(n):
-            s += term(u[off + i], v[i], abs_u, abs_v)
-        return s
-    s0 = 0.0
-    s1 = 0.0
-    s2 = 0.0
-    s3 = 0.0
-    i = 0
-    while i + 4 <= n:
-        s0 += term(u[off + i], v[i], abs_u, abs_v)
-        s1 += term(u[off + i + 1], v[i + 1], abs_u, abs_v)
-        s2 += term(u[off + i + 2], v[i + 2], abs_u, abs_v)
-        s3 += term(u[off + i + 3], v[i + 3], abs_u, abs_v)
-        i += 4
-    while i < n:
-        s0 += term(u[off + i], v[i], abs_u, abs_v)
-        i += 1
-    return (s0 + s1) + (s2 + s3)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -22,6 +22,7 @@ from ._poly import KMAX
 from ._modes import (
     STICK, build_mode, fill_input, fill_z_row, find_slot, new_mode_cache, slip_columns,
 )
+from ._linalg import dot
 from ._trig import harmonics_into
 from .contracts import ExactRows
 
@@ -113,17 +114,17 @@ def _row_values(em, ki, mc, ts, ys, modes, z, sv, mode, prev, u, du, acc, vrel, 
             u[row, i] = z[n2 + i]
             du[row, i] = z[n2 + r + i]
         for i in range(n):
-            acc[row, i] = CL.dot(Acc[slot, i], z, nz, 0, False, False)
+            acc[row, i] = dot(Acc[slot, i], z, nz, 0, False, False)
         for j in range(m):
-            f = CL.dot(F[slot, j], z, nz, 0, False, False)
+            f = dot(F[slot, j], z, nz, 0, False, False)
             if mode[j] == STICK:
                 # a stick force is within its limit by construction and equals it at breakaway;
                 # clip the rounding (~1e-13 relative) so that |Ff| <= limit holds exactly
-                lim = max(CL.dot(Ls[j], z, nz, 0, False, False), 0.0)
+                lim = max(dot(Ls[j], z, nz, 0, False, False), 0.0)
                 f = min(max(f, -lim), lim)
                 vrel[row, j] = 0.0
             else:
-                vrel[row, j] = CL.dot(Gz[j], z, nz, 0, False, False)
+                vrel[row, j] = dot(Gz[j], z, nz, 0, False, False)
             Ff[row, j] = f
     return N, slot, False
 
@@ -207,13 +208,12 @@ def _work_rows(em, ki, ci, ts, ys, modes, gl_x, gl_w, gl_n, gl_c, mc, cc, works,
     the caller builds it and calls again from that row. Compiled without reference counting
     (it allocates nothing): with it, each call of a compiled helper cost an atomic increment
     and decrement per array passed."""
-    n = em.n
     m = em.m
-    n2 = 2 * n
+    n2 = 2 * em.n
     N = ts.size
     R = ci.R
-    nx = n2 + 1 + 4 * R
-    nsw = 2 * ci.om.size
+    nx = x.size  # (`exact_works`' arrays: the closed state, the harmonics)
+    nsw = sv.size
     om, Om, knots, coef, delays = ki.om, ki.Om, ki.knots, ki.coef, ki.delays
     bk, ccoef = ci.bk, ci.coef
     F, vd = mc.F, em.vd
@@ -234,10 +234,10 @@ def _work_rows(em, ki, ci, ts, ys, modes, gl_x, gl_w, gl_n, gl_c, mc, cc, works,
             return row, slot
         # the closed state at the row
         harmonics_into(om, ta, sv)
-        # (the sums over the harmonics in `_closed.dot`'s four partial sums: with 200
+        # (the sums over the harmonics in `_linalg.dot`'s four partial sums: with 200
         # harmonics one chain of dependent additions per entry was most of the time)
         for i in range(n2):
-            x[i] = ys[row, i] - CL.dot(Pi[slot, i], sv, nsw, 0, False, False)
+            x[i] = ys[row, i] - dot(Pi[slot, i], sv, nsw, 0, False, False)
         x[n2] = 1.0
         CD.poly_state(R, bk, ccoef, ta, x, n2, False, kc)
         t = ta
@@ -256,7 +256,7 @@ def _work_rows(em, ki, ci, ts, ys, modes, gl_x, gl_w, gl_n, gl_c, mc, cc, works,
                 tq = t + sq * h
                 harmonics_into(om, tq, sn)
                 for i in range(n2):
-                    z[i] = CL.pval_col(X, K, i, sq) + CL.dot(Pi[slot, i], sn, nsw, 0, False,
+                    z[i] = CL.pval_col(X, K, i, sq) + dot(Pi[slot, i], sn, nsw, 0, False,
                                                              False)
                 fill_input(tq, om, Om, knots, coef, delays, z, n2, True, sn)
                 if vd != 0:

@@ -12,36 +12,52 @@ import numpy as np
 from numba import njit
 
 
-#: `row_dot`: up to this many terms one chain of additions, beyond it four partial sums
+# ---------------------------------------------------------------------------------------------
+# dot products: beyond SHORT terms, four partial sums (every fourth term each), added pairwise
+# at the end. One sum is a chain of dependent additions, each waiting for the last (4 cycles
+# apiece); four chains run side by side, and the compiler packs them into one vector register.
+# Plain IEEE arithmetic in a fixed order (no fast-math flags): the same numbers on every
+# machine. A short sum (the seed's 5 states) stays one chain, as before the split
+# ---------------------------------------------------------------------------------------------
 SHORT = 8
 
 
 @njit(cache=True, inline="always")
-def row_dot(A, i, v, n):
-    """``sum_k A[i, k] v[k]`` (k < n), the row indexed in place (in code compiled with
-    reference counting a row view costs two atomic operations): one chain of additions up to
-    `SHORT` terms, else four partial sums (every fourth term each) added pairwise -- one chain
-    waits on each addition, four run side by side. Plain IEEE arithmetic in a fixed order: the
-    same numbers on every machine (`_closed.dot` for rows passed as views)."""
+def term(a, b, abs_a, abs_b):
+    """``a b``, with ``|a|`` for a where `abs_a`, ``|b|`` for b where `abs_b`."""
+    if abs_a:
+        a = abs(a)
+    if abs_b:
+        b = abs(b)
+    return a * b
+
+
+@njit(cache=True, inline="always")
+def dot(u, v, n, off, abs_u, abs_v):
+    """``sum_i u[off + i] v[i]`` (i < n), with ``|u|`` where `abs_u` and ``|v|`` where `abs_v`
+    (literal flags: the compiler folds them once this is inlined). u and v are rows such as
+    ``A[a, b]`` or ``X[k]``: views cost nothing in callers compiled without reference counting
+    (`_closed.advance`, `_exact_rows`' loops). ``|A x|`` is ``dot(A, x, n, 0, True, True)``
+    exactly."""
     if n <= SHORT:
         s = 0.0
-        for k in range(n):
-            s += A[i, k] * v[k]
+        for i in range(n):
+            s += term(u[off + i], v[i], abs_u, abs_v)
         return s
     s0 = 0.0
     s1 = 0.0
     s2 = 0.0
     s3 = 0.0
-    k = 0
-    while k + 4 <= n:
-        s0 += A[i, k] * v[k]
-        s1 += A[i, k + 1] * v[k + 1]
-        s2 += A[i, k + 2] * v[k + 2]
-        s3 += A[i, k + 3] * v[k + 3]
-        k += 4
-    while k < n:
-        s0 += A[i, k] * v[k]
-        k += 1
+    i = 0
+    while i + 4 <= n:
+        s0 += term(u[off + i], v[i], abs_u, abs_v)
+        s1 += term(u[off + i + 1], v[i + 1], abs_u, abs_v)
+        s2 += term(u[off + i + 2], v[i + 2], abs_u, abs_v)
+        s3 += term(u[off + i + 3], v[i + 3], abs_u, abs_v)
+        i += 4
+    while i < n:
+        s0 += term(u[off + i], v[i], abs_u, abs_v)
+        i += 1
     return (s0 + s1) + (s2 + s3)
 
 

@@ -27,7 +27,7 @@ from numba import njit
 from ._box import box_solve
 from ._inputs import input_eval_piece, input_poly
 from ._laws import learned_magnitude, relative_displacement, stribeck_drop
-from ._linalg import row_dot, solve_multi, weighted_pinv
+from ._linalg import dot, solve_multi, weighted_pinv
 from ._trig import harmonics_into
 
 STICK = 0
@@ -122,13 +122,13 @@ def fill_input(t, om, Om, knots, coef, delays, z, n2, given, s):
     (`fill_z_row`), for the rows and works outside the solve: the harmonics at t in ``s``
     where `given`, else computed there by `_trig.harmonics_into` (one vectorized loop: the
     scalar sine and cosine of each harmonic in turn were four fifths of a 100-harmonic run's
-    rows), each channel's u, u', u'' as a row of ``Om`` times s (`_linalg.row_dot`'s partial
+    rows), each channel's u, u', u'' as a row of ``Om`` times s (`_linalg.dot`'s partial
     sums: 200 harmonics on four channels were 9 600 additions through memory per row)."""
     if not given:
         harmonics_into(om, t, s)
     nsw = 2 * om.size
     for i in range(Om.shape[0]):
-        z[n2 + i] = row_dot(Om, i, s, nsw)
+        z[n2 + i] = dot(Om[i], s, nsw, 0, False, False)
     input_poly(knots, coef, delays, t, t, z, n2)
     z[z.size - 1] = 1.0
 

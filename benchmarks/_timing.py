@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import statistics
+import sys
 import time
+from pathlib import Path
 
-import numpy as np
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from builders import track_harmonics  # noqa: E402,F401  (the tests' tracks too)
 
 
 def median_time(fn, repeat):
@@ -26,20 +29,6 @@ def solve_time(fn, repeat):
         res = fn()
         walls.append(res.stats.wall_time_s)
     return statistics.median(walls), res
-
-
-def track_harmonics(n, rms, fmin, fmax, seed=1):
-    """A track as n harmonics, log-spaced from fmin to fmax (Hz), amplitudes ~ 1/f scaled to
-    the rms (m), random phases."""
-    rng = np.random.default_rng(seed)
-    f = np.geomspace(fmin, fmax, n) if n > 1 else np.array([fmin])
-    a = 1.0 / f
-    a *= rms * np.sqrt(2.0) / np.sqrt((a ** 2).sum())
-    ph = rng.uniform(0, 2 * np.pi, n)
-    from stickslip import Harmonic, HarmonicSum
-
-    return HarmonicSum(tuple(Harmonic(float(ai), float(2 * np.pi * fi), float(p))
-                             for ai, fi, p in zip(a, f, ph)))
 
 
 def table(rows, head, ref_col=None):

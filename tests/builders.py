@@ -1,11 +1,13 @@
-"""Structures the tests build (stickslip Systems; the references that check them import
-nothing from stickslip)."""
+"""Structures and tracks the tests (and the benchmarks) build (stickslip Systems and
+excitations; the references that check them import nothing from stickslip)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from stickslip import Body, BodyPoint, Damper, FrictionElement, Spring, System, TrackPoint
+from stickslip import (
+    Body, BodyPoint, Damper, FrictionElement, Harmonic, HarmonicSum, Spring, System, TrackPoint,
+)
 
 
 def random_structure(rng, n_bodies=3, n_friction=4, pitch=True, delay=0.03, damping=True,
@@ -75,3 +77,15 @@ def chain(n, mass=100.0, stiffness=1e5, fs=300.0):
         elements.append(Spring(f"k{i}", BodyPoint(f"m{i}"), below, stiffness))
         elements.append(FrictionElement(f"f{i}", BodyPoint(f"m{i}"), below, fs))
     return System(bodies, tuple(elements))
+
+
+def track_harmonics(n, rms, fmin, fmax, seed=1):
+    """A track as n harmonics, log-spaced from fmin to fmax (Hz), amplitudes ~ 1/f scaled to
+    the rms (m), random phases."""
+    rng = np.random.default_rng(seed)
+    f = np.geomspace(fmin, fmax, n) if n > 1 else np.array([fmin])
+    a = 1.0 / f
+    a *= rms * np.sqrt(2.0) / np.sqrt((a ** 2).sum())
+    ph = rng.uniform(0, 2 * np.pi, n)
+    return HarmonicSum(tuple(Harmonic(float(ai), float(2 * np.pi * fi), float(p))
+                             for ai, fi, p in zip(a, f, ph)))

@@ -13,22 +13,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from stickslip import Exact, Harmonic, HarmonicSum, simulate
+from builders import track_harmonics
+from stickslip import Exact, simulate
 from stickslip.model.vehicles import three_piece_wagon
 
 T_END = 10.0
 
 
 def track():
-    """40 harmonics 0.5-20 Hz, log-spaced, amplitudes ~ 1/f, 3 mm rms, fixed random phases
-    (the freight benchmark's track)."""
-    rng = np.random.default_rng(1)
-    f = np.geomspace(0.5, 20.0, 40)
-    a = 1.0 / f
-    a *= 0.003 * np.sqrt(2.0) / np.sqrt((a ** 2).sum())
-    ph = rng.uniform(0, 2 * np.pi, 40)
-    return HarmonicSum(tuple(Harmonic(float(ai), float(2 * np.pi * fi), float(p))
-                             for ai, fi, p in zip(a, f, ph)))
+    """The freight benchmark's track: 40 harmonics 0.5-20 Hz, 3 mm rms."""
+    return track_harmonics(40, 0.003, 0.5, 20.0)
 
 
 def mirror_index(names):
@@ -40,17 +34,22 @@ def mirror_index(names):
     return out
 
 
+def assert_matched(events, reference, element_of):
+    """Each event has one in ``reference`` of the same kind, on element ``element_of[j]``,
+    within 1e-9 s."""
+    for e in events:
+        same = reference[(reference["element"] == element_of[e["element"]])
+                         & (reference["kind"] == e["kind"])]
+        assert np.min(np.abs(same["t"] - e["t"])) <= 1e-9, e
+
+
 @pytest.mark.parametrize("damping", ["variable", "constant"])
 @pytest.mark.parametrize("dt_out", [1e-3, 2e-3])
 def test_mirror_wedges_switch_together(damping, dt_out):
     w = three_piece_wagon(damping=damping)
     res = simulate(w, track(), Exact(dt_out=dt_out), t_span=T_END)
     assert res.stats.n_events > 5000  # a run full of stick-slip (not a trivial pass)
-    mirror = mirror_index(list(w.friction_names))
-    ev = res.events
-    for e in ev:
-        twin = ev[(ev["element"] == mirror[e["element"]]) & (ev["kind"] == e["kind"])]
-        assert np.min(np.abs(twin["t"] - e["t"])) <= 1e-9, (e, w.friction_names)
+    assert_matched(res.events, res.events, mirror_index(list(w.friction_names)))
     # the side frames' bounce and pitch, left against right (DOFs named by their bodies)
     desc = list(w.dof_descriptions)
     for a_, b_ in (("front_left", "front_right"), ("rear_left", "rear_right")):

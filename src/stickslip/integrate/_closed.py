@@ -29,7 +29,7 @@ from numba import njit
 
 from ..codes import MAX_STEPS, STEP_TOO_SMALL, SUCCESS
 from ._closed_data import (
-    CHEAP2, JMAX, knot_search, next_knot, poly_state, set_harmonics,
+    CHEAP2, JMAX, knot_merge, knot_search, next_knot, poly_state, set_harmonics,
 )
 from ._inputs import SLOPE_ULPS, slope_scale
 from ._linalg import dot
@@ -394,7 +394,7 @@ def enter(ci, t, y, slot, ne, nx, n2, Pi, Ex, Es, Dr, Ah, x, sv, ga, da, gtol, z
     for i in range(n2):
         x[i] = y[i] - dot(Pi[slot, i], sv, nsw, 0, False, False)
     x[n2] = 1.0
-    poly_state(ci.R, ci.bk, ci.coef, t, x, n2, False, kc)
+    poly_state(ci.R, ci.bk, ci.coef, t, t + knot_merge(t), x, n2, False, kc)
     for e in range(ne):
         v, d = value_slope(Ex, Es, Dr, slot, e, x, sv, om, nx)
         sc = dot(Ex[slot, e], x, nx, 0, True, True) + Ah[slot, e]
@@ -528,7 +528,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
     # propagators for modes it then left within a few cells (22-32 % slower, the 6-DOF vehicle
     # 5-12 %; the seed and 100 harmonics unchanged, measured)
     cost2 = 2.0 * (60.0 * nx * nx * nx + J * n2 * (nx + nsw) * nx)
-    tknot = next_knot(R, bk, t, kc) if R > 0 else np.inf
+    tknot = next_knot(R, bk, t + knot_merge(t), kc) if R > 0 else np.inf
     isub = 0  # with nsub > 1: sub-cells done in the current output interval
     if record and nsub > 1:
         T0 = gridtime(kg - 1, nint, t0, t1, dt_out)
@@ -562,13 +562,16 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
         if tb - t > hc * (1.0 + 1e-12):
             tb = t + hc
             aligned = False
-        if tknot <= tb:
-            if tknot < tb:
-                aligned = False
+        if tknot < tb - knot_merge(tb):
+            aligned = False
             tb = tknot
         if tb > t1:
             tb = t1
             aligned = False
+        # the cell ends at a knot: tknot itself, or within rounding of the cell's end (a row,
+        # another channel's knot), which then takes the knot (`knot_merge`)
+        dk = knot_merge(tb)
+        atk = tknot <= tb + dk
         h = tb - t
         if not h > 0.0:
             counters[0] = n_cells
@@ -621,7 +624,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
         if R > 0:
             # the generator exactly from the coefficients (no drift); at a knot the piece that
             # ends there (its left limit) -- the next piece is taken on below
-            poly_state(R, bk, coef, tb, xb, n2, tb == tknot, kc)
+            poly_state(R, bk, coef, tb, tb - dk if atk else tb, xb, n2, atk, kc)
         # ---- the exclusion test --------------------------------------------------------------
         # a function is excluded on the cell when the cubic Hermite interpolant of its values
         # and slopes at both ends stays above the largest error the interpolant can make,
@@ -765,7 +768,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
             mechanical(x, sv, Pi, slot, n2, y)
             counters[0] = n_cells
             return SUCCESS, t, nrow, kg, False
-        if t == tknot:
+        if atk:
             # a knot: the next polynomial piece starts; value, slope or curvature may jump,
             # so the event functions are evaluated afresh (a function pushed below zero, or a
             # stuck element torn loose by a velocity jump, is an event now)
@@ -776,7 +779,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
                 kz[e] = False
             enter(ci, t, y, slot, ne, nx, n2, Pi, Ex, Es, Dr, Ah, x, sv, ga, da, gtol, za, kz, sb,
                   tsb, kc)
-            tknot = next_knot(R, bk, t, kc)
+            tknot = next_knot(R, bk, t + dk, kc)
             jump = False
             for e in range(ne):
                 # pushed below zero by a jump of the input (gb: the value before the knot);

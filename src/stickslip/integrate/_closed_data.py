@@ -38,6 +38,8 @@ H_RHO = 0.5  # cell length times the spectral bound: every component turns by <=
 CHEAP2 = 2e4  # cached propagators costing fewer flops than this are built at once
 JMAX = 32  # most output rows one standard cell spans
 RES_RCOND = 1e-7  # a harmonic this close to a mode's natural frequency is resonant
+KNOT_ULPS = 64.0  # knots this many roundings of t apart are one (`knot_merge`)
+EPS = 2.220446049250313e-16
 
 #: level-1 data of each mode slot (`mode_closed`) and the pool of level-2 propagators
 #: (`mode_level2`): ``l2of[slot]`` / ``owner2[l2]`` link them, ``spent`` counts the Taylor work a
@@ -450,13 +452,15 @@ def knot_search(bk, c, t, right, kc):
 
 
 @njit(cache=True, inline="always")
-def poly_state(R, bk, coef, t, x, n2, left, kc):
+def poly_state(R, bk, coef, t, tsel, x, n2, left, kc):
     """The generator ``p_c`` (value and three derivatives) of each channel's polynomial part
-    at t, exact from the piece's coefficients, into ``x``; at a knot the piece that starts
-    there (or, with ``left``, the one that ends there). ``kc``: `knot_search`'s hints."""
+    at t, exact from the piece's coefficients, into ``x``; the piece is the one at ``tsel``
+    (t, or t moved by `knot_merge` so that knots within rounding of t count as passed or not
+    yet): at a knot the piece that starts there (or, with ``left``, the one that ends there).
+    ``kc``: `knot_search`'s hints."""
     for c in range(R):
         nk = bk.shape[1]
-        kk = knot_search(bk, c, t, not left, kc) - 1
+        kk = knot_search(bk, c, tsel, not left, kc) - 1
         if kk < 0:
             row = 0
             d = 0.0
@@ -475,6 +479,17 @@ def poly_state(R, bk, coef, t, x, n2, left, kc):
         x[base + 1] = a1 + d * (2.0 * a2 + 3.0 * d * a3)
         x[base + 2] = 2.0 * a2 + 6.0 * d * a3
         x[base + 3] = 6.0 * a3
+
+
+@njit(cache=True, inline="always")
+def knot_merge(t):
+    """Knots closer than this to t are at t: the closed propagator takes every channel's
+    knot within it at one instant. Knots computed as sample time plus wheelset delay meet
+    only to rounding (the Manchester vehicle's second and third wheelsets a few ulps apart
+    at 30 m/s, and the fourth's with the output rows): each such pair cost a cell a few ulps
+    long. Moving a piece's start by 64 ulps of t changes the input by less than its own
+    rounding there (an instant is only known to a few ulps)."""
+    return KNOT_ULPS * EPS * max(1.0, abs(t))
 
 
 @njit(cache=True, inline="always")

@@ -239,7 +239,7 @@ def _work_rows(em, ki, ci, ts, ys, modes, gl_x, gl_w, gl_n, gl_c, mc, cc, works,
         for i in range(n2):
             x[i] = ys[row, i] - dot(Pi[slot, i], sv, nsw, 0, False, False)
         x[n2] = 1.0
-        CD.poly_state(R, bk, ccoef, ta, x, n2, False, kc)
+        CD.poly_state(R, bk, ccoef, ta, ta, x, n2, False, kc)
         t = ta
         while t < tb:
             te = min(tb, t + hcell[slot])
@@ -270,7 +270,7 @@ def _work_rows(em, ki, ci, ts, ys, modes, gl_x, gl_w, gl_n, gl_c, mc, cc, works,
             t = te
             harmonics_into(om, t, sv)
             if R > 0:
-                CD.poly_state(R, bk, ccoef, t, x, n2, False, kc)
+                CD.poly_state(R, bk, ccoef, t, t, x, n2, False, kc)
     return -1, -1
 
 

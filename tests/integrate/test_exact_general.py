@@ -420,6 +420,37 @@ def test_velocity_jump_of_a_sampled_track_tears_and_reverses_without_velocity_re
     assert np.abs(a.q[~a.is_event] - b.q[~b.is_event]).max() < 1e-9
 
 
+def test_knots_within_rounding_of_each_other_cost_no_cell():
+    """Sample times plus wheelset delays meet only to rounding: at 30 m/s the Manchester
+    vehicle's second and third wheelsets pass their knots a few ulps apart, the first and the
+    fourth a third and two thirds of a sample after the output rows, so 4 channels and the
+    rows make 3 instants per millisecond, not 5. The closed propagator takes knots within
+    rounding at one instant: its cells stay within the distinct instants (counted here) plus
+    the events', and it agrees with DOP853 stepping every knot on its own."""
+    from stickslip.model.vehicles import manchester_benchmark
+
+    veh = manchester_benchmark(primary="friction", secondary="friction", speed=30.0)
+    rng = np.random.default_rng(5)
+    f = np.geomspace(0.5, 20.0, 40)
+    exc = HarmonicSum(tuple(Harmonic(0.003 * math.sqrt(2 / 40), float(2 * np.pi * fi), float(p))
+                            for fi, p in zip(f, rng.uniform(0, 2 * np.pi, 40))))
+    T = 0.5
+    ts = np.arange(-max(veh.input_delays) - 0.01, T + 0.01, 1e-3)
+    st = SampledTrack(ts, exc.displacement(ts))
+    a = simulate(veh, st, Exact(), t_span=T)
+    b = simulate(veh, st, Exact(propagation="numerical"), t_span=T, rtol=1e-12, atol=1e-14)
+    times = np.concatenate([ts[:, None] + np.asarray(veh.input_delays)[None, :]]).ravel()
+    times = np.sort(np.concatenate([times[(times > 0) & (times < T)], np.arange(1, 500) * 1e-3]))
+    every = times.size
+    distinct = 1 + int((np.diff(times) > 1e-12).sum())
+    assert distinct < 0.7 * every  # the case is what it claims: many instants coincide
+    assert a.settings["counters"]["cells"] <= distinct + 3 * a.stats.n_events + 2
+    assert [(j, k) for _, j, k in a.events] == [(j, k) for _, j, k in b.events]
+    assert max(abs(x[0] - y[0]) for x, y in zip(a.events, b.events)) < 1e-9
+    assert np.abs(a.q[~a.is_event] - b.q[~b.is_event]).max() < 1e-12
+    assert no_jumps(a)
+
+
 # ------------------------------------------------------------------------------------------
 # a body joined to the track by friction only: the track enters the event functions directly
 # ------------------------------------------------------------------------------------------

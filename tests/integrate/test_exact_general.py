@@ -22,7 +22,7 @@ from stickslip import (
     Regularized, SampledTrack, Spring, System, TrackPoint, seed_2dof, simulate,
 )
 
-from builders import chain, random_structure
+from builders import chain, random_structure, track_harmonics
 from reference.event_general import Reference
 
 
@@ -430,20 +430,16 @@ def test_knots_within_rounding_of_each_other_cost_no_cell():
     from stickslip.model.vehicles import manchester_benchmark
 
     veh = manchester_benchmark(primary="friction", secondary="friction", speed=30.0)
-    rng = np.random.default_rng(5)
-    f = np.geomspace(0.5, 20.0, 40)
-    exc = HarmonicSum(tuple(Harmonic(0.003 * math.sqrt(2 / 40), float(2 * np.pi * fi), float(p))
-                            for fi, p in zip(f, rng.uniform(0, 2 * np.pi, 40))))
+    exc = track_harmonics(40, 0.003, 0.5, 20.0, seed=5)
     T = 0.5
     ts = np.arange(-max(veh.input_delays) - 0.01, T + 0.01, 1e-3)
     st = SampledTrack(ts, exc.displacement(ts))
     a = simulate(veh, st, Exact(), t_span=T)
     b = simulate(veh, st, Exact(propagation="numerical"), t_span=T, rtol=1e-12, atol=1e-14)
-    times = np.concatenate([ts[:, None] + np.asarray(veh.input_delays)[None, :]]).ravel()
-    times = np.sort(np.concatenate([times[(times > 0) & (times < T)], np.arange(1, 500) * 1e-3]))
-    every = times.size
+    knots = (ts[:, None] + np.asarray(veh.input_delays)[None, :]).ravel()
+    times = np.sort(np.concatenate([knots[(knots > 0) & (knots < T)], np.arange(1, 500) * 1e-3]))
     distinct = 1 + int((np.diff(times) > 1e-12).sum())
-    assert distinct < 0.7 * every  # the case is what it claims: many instants coincide
+    assert distinct < 0.7 * times.size  # the case is what it claims: many instants coincide
     assert a.settings["counters"]["cells"] <= distinct + 3 * a.stats.n_events + 2
     assert [(j, k) for _, j, k in a.events] == [(j, k) for _, j, k in b.events]
     assert max(abs(x[0] - y[0]) for x, y in zip(a.events, b.events)) < 1e-9

@@ -45,6 +45,7 @@ EPS = 2.220446049250313e-16
 LEVEL2 = -1
 ZERO_ULPS = 64.0  # a value within this many roundings of its terms' scale is zero
 CLEAR_ULPS = 6.4e4  # a slope beyond 1e3 times that is clearly nonzero
+ROW_DOTS = 12  # `layout_term`: bodies up to which the rows of v' are dot products
 
 #: the propagator's work arrays: closed states at the cell ends, harmonics, Taylor vectors and
 #: their magnitudes, polynomial coefficients and scales, the root stack, event values and slopes
@@ -100,28 +101,35 @@ def harmonic_terms(Es, Ea, slot, e, s, om, h, K, P, S, hv, hd, hp):
 
 
 @njit(cache=True, inline="always")
-def layout_term(AdT, slot, X, k, f, n, n2, nx, acc, Br, forced, sv, om, h):
+def layout_term(Ax, AdT, slot, X, k, f, n, n2, nx, acc, Br, forced, sv, om, h):
     """``X[k] = f At X[k-1]`` from the layout of At (`_closed_data.ClosedCache`): q' = v, the
-    dense block for v', each channel's generator shifted, the rows of the constant and of the
-    third derivatives zero. The same nonzero products in the same order as the dense product,
-    so the same numbers, from a sixth of the products on a four-channel vehicle (150 of 841);
-    the block is stored transposed, so the rows of v' accumulate side by side (vector
-    operations). With ``forced`` (a resonant harmonic) the forcing ``Br s(t)`` enters v' with
-    the harmonics' exact derivatives. Returns the term's largest magnitude."""
+    rows of v', each channel's generator shifted, the rows of the constant and of the third
+    derivatives zero: from a fifth of the products on a four-channel vehicle (174 of 841).
+    The rows of v': up to `ROW_DOTS` bodies, one `_linalg.dot` per row of ``Ax`` (At's rows,
+    contiguous; four partial sums side by side); beyond, the block stored transposed
+    (``AdT``), its rows accumulated side by side over the columns, which pays once the rows
+    fill several vector registers (the 24-body chain; measured both ways: 6 bodies with 4
+    channels 137 -> 93 ns a term, 2 bodies 30 -> 17, 24 bodies 373 vs 489). With ``forced``
+    (a resonant harmonic) the forcing ``Br s(t)`` enters v' with the harmonics' exact
+    derivatives. Returns the term's largest magnitude."""
     nrm = 0.0
-    for i in range(n):
-        acc[i] = 0.0
-    for c in range(n2 + 1):  # the dense columns in `_closed_data.mode_closed`'s order
-        xc = X[k - 1, c]
+    if n <= ROW_DOTS:
         for i in range(n):
-            acc[i] += AdT[slot, c, i] * xc
-    c = n2 + 1
-    for base in range(n2 + 1, nx, 4):
-        for q in range(3):
-            xc = X[k - 1, base + q]
+            acc[i] = dot(Ax[slot, n + i], X[k - 1], nx, 0, False, False)
+    else:
+        for i in range(n):
+            acc[i] = 0.0
+        for c in range(n2 + 1):  # the dense columns in `_closed_data.mode_closed`'s order
+            xc = X[k - 1, c]
             for i in range(n):
                 acc[i] += AdT[slot, c, i] * xc
-            c += 1
+        c = n2 + 1
+        for base in range(n2 + 1, nx, 4):
+            for q in range(3):
+                xc = X[k - 1, base + q]
+                for i in range(n):
+                    acc[i] += AdT[slot, c, i] * xc
+                c += 1
     if forced:
         # (k-1)-th Taylor coefficient of s(t) in the cell fraction: rotated by k-1 quarter
         # turns, times (w h)^(k-1) / (k-1)!
@@ -157,7 +165,7 @@ def layout_term(AdT, slot, X, k, f, n, n2, nx, acc, Br, forced, sv, om, h):
 
 
 @njit(cache=True, _nrt=False)
-def taylor_vectors(AdT, Br, forced, slot, x0, sv, om, h, X, n, nx, acc):
+def taylor_vectors(Ax, AdT, Br, forced, slot, x0, sv, om, h, X, n, nx, acc):
     """``X[k] = (h^k / k!) At^k x0`` (k = 0, 1, ...; `layout_term`, with a resonant harmonic's
     forcing if ``forced``) until two consecutive terms fall below 1e-17 of the largest;
     ``x(t_a + sigma h) = sum_k X[k] sigma^k``. Returns the number of terms. ``X`` is
@@ -170,7 +178,7 @@ def taylor_vectors(AdT, Br, forced, slot, x0, sv, om, h, X, n, nx, acc):
     small = 0
     K = 1
     for k in range(1, KMAX):
-        nrm = layout_term(AdT, slot, X, k, h / k, n, n2, nx, acc, Br, forced, sv, om, h)
+        nrm = layout_term(Ax, AdT, slot, X, k, h / k, n, n2, nx, acc, Br, forced, sv, om, h)
         K = k + 1
         big, small = settled(nrm, big, small)
         if small >= 2:
@@ -179,13 +187,13 @@ def taylor_vectors(AdT, Br, forced, slot, x0, sv, om, h, X, n, nx, acc):
 
 
 @njit(cache=True, inline="always")
-def abs_taylor(AaT, slot, x, h, Xa, K, nx, n, acc):
+def abs_taylor(Aa, AaT, slot, x, h, Xa, K, nx, n, acc):
     """``Xa[k] = (h^k / k!) |At|^k |x0|``: the size of the terms that make each Taylor vector
     (their rounding scale; cancellation inside ``At^k x0`` cannot hide from it)."""
     for i in range(nx):
         Xa[0, i] = abs(x[i])
     for k in range(1, K):
-        layout_term(AaT, slot, Xa, k, h / k, n, 2 * n, nx, acc, AaT, False, x, x, h)
+        layout_term(Aa, AaT, slot, Xa, k, h / k, n, 2 * n, nx, acc, AaT, False, x, x, h)
 
 
 @njit(cache=True, inline="always")
@@ -232,11 +240,11 @@ def cell_root(Ex, Es, Ea, slot, e, X, Xa, K, nx, s, om, h, deflate, P, S, stack,
 
 
 @njit(cache=True, inline="always")
-def taylor(AdT, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2, acc):
+def taylor(Ax, AdT, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2, acc):
     """Taylor vectors of the closed state over a cell, as many as the fastest harmonic needs
     too (the event functions' harmonic parts are expanded to the same order; the state's
     series may end sooner, e.g. a nilpotent mode: its further vectors are zero)."""
-    K = taylor_vectors(AdT, Br, taylor_only[slot], slot, x, sv, om, h, X, n2 // 2, nx, acc)
+    K = taylor_vectors(Ax, AdT, Br, taylor_only[slot], slot, x, sv, om, h, X, n2 // 2, nx, acc)
     wh = wmax[slot] * h
     f = 1.0
     Kh = 1
@@ -488,7 +496,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
     kc, yr = w.kc, w.yr
     Ec, Bc, Yr, Ex, Es, Ea, Dr = cc.Ec, cc.Bc, cc.Yr, cc.Ex, cc.Es, cc.Ea, cc.Dr
     Br, Pi, M2h, M4h, Ah = cc.Br, cc.Pi, cc.M2h, cc.M4h, cc.Ah
-    AdT, AaT = cc.AdT, cc.AaT
+    Ax, Aa, AdT, AaT = cc.Ax, cc.Aa, cc.AdT, cc.AaT
     # the arrays read out of their tuples once, not inside the loops: each such read is an
     # atomic reference-count increment and decrement
     l2of, spent, owner2, used2, J2, hc2 = cc.l2of, cc.spent, cc.owner2, cc.used2, cc.J2, cc.hc2
@@ -615,7 +623,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
             for i in range(nx):
                 xbar[i] = dot(Bc[l2, i], x, nx, 0, False, True)
         else:
-            K = taylor(AdT, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2, acc)
+            K = taylor(Ax, AdT, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2, acc)
             counters[7] += 1
             spent[slot] += K * nx * nx
             taylor_at(X, K, nx, 1.0, False, xb)
@@ -645,7 +653,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
             # a standard cell: the Taylor vectors the search needs bound |x| over the cell
             # more tightly than expm(|At| h) |x_a| does -- with them, the functions that bound
             # could not exclude are tested again (1-10 % of the searches saved, measured)
-            K = taylor(AdT, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2, acc)
+            K = taylor(Ax, AdT, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2, acc)
             taylor_bound(X, K, nx, xbar)
             need = False
             for e in range(ne):
@@ -656,7 +664,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
                     need = need or fire[e]
         if need:
             counters[8] += 1
-            abs_taylor(AaT, slot, x, h, Xa, K, nx, n2 // 2, acc)
+            abs_taylor(Aa, AaT, slot, x, h, Xa, K, nx, n2 // 2, acc)
             for e in range(ne):
                 if not fire[e]:
                     continue

@@ -58,8 +58,9 @@ DONORS = 64
 #: the closed state's layout: ``x = [q, v, 1, P_0, P_1, ...]``, ``P_c`` channel c's polynomial
 #: generator (its value and first three derivatives). Of At's rows only those of v are dense,
 #: and only over q, v, the constant, and each channel's value and first two derivatives;
-#: `mode_closed` keeps that block transposed, its columns in state order (``AdT[slot, c, i]``,
-#: ``AaT`` its magnitudes) for `_closed.layout_term`
+#: `_closed.layout_term` reads those rows from ``Ax`` (``Aa`` their magnitudes) for a few bodies,
+#: and for many from the block `mode_closed` keeps transposed, its columns in state order
+#: (``AdT[slot, c, i]``, ``AaT`` its magnitudes)
 
 
 @njit(cache=True)

@@ -218,8 +218,8 @@ def _work_rows(em, ki, ci, ts, ys, modes, gl_x, gl_w, gl_n, gl_c, mc, cc, works,
     bk, ccoef = ci.bk, ci.coef
     F, vd = mc.F, em.vd
     Vf, Gz, Tf, Tv, Dv, cd = em.Vf, em.Gz, em.Tf, em.Tv, em.Dv, em.cd
-    AdT, Br, taylor_only, wmax, Pi, hcell, rho = (cc.AdT, cc.Br, cc.taylor_only, cc.wmax,
-                                                  cc.Pi, cc.hcell, cc.rho)
+    Ax, AdT, Br, taylor_only, wmax, Pi, hcell, rho = (cc.Ax, cc.AdT, cc.Br, cc.taylor_only,
+                                                      cc.wmax, cc.Pi, cc.hcell, cc.rho)
     for row in range(row0, N - 1):
         for c_ in range(3):
             works[row + 1, c_] = works[row, c_]
@@ -246,7 +246,7 @@ def _work_rows(em, ki, ci, ts, ys, modes, gl_x, gl_w, gl_n, gl_c, mc, cc, works,
             if R > 0:
                 te = min(te, CD.next_knot(R, bk, t, kc))
             h = te - t
-            K = CL.taylor(AdT, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2, acc)
+            K = CL.taylor(Ax, AdT, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2, acc)
             th = 2.0 * max(rho[slot], wmax[slot]) * h
             g = 0
             while g + 1 < gl_n.size and gl_c[g] * th ** (2 * gl_n[g]) > GAUSS_TOL:

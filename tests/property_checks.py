@@ -47,6 +47,7 @@ def track(seed, kind):
 
 
 REF_STEP = 0.05  # the reference's largest step: 1/(2 pi 0.05) = 126 steps in the fastest period
+REF_REFINE = 20  # how much shorter its steps are when it disagrees with Exact (`check`)
 
 
 def _track_fn(exc, delays):
@@ -115,19 +116,30 @@ def check(seed, n_bodies=2, n_friction=3, pitch=True, damping=True, kinetic_rati
     assert ex.settings["counters"]["max_projection"] <= 1e-10, "exact: a velocity reset"
     g = ~ex.is_event
     if not loaded:
-        # the independent reference: scipy DOP853 with terminal events, modes by brute force
-        try:
-            Y, ref_events = Reference.of(sy, _track_fn(exc, sy.input_delays)).solve(
-                np.zeros(2 * sy.n_dof), T, ex.t[g],
-                max_step=REF_STEP / max(sy.omega_max, max(h.omega for h in source.terms)))
-        except RuntimeError as err:
-            # the reference itself undecided (`Reference.solve`): no verdict from it, reported;
-            # Karnopp's convergence below still holds Exact to account (static = kinetic)
-            out["vs_reference"] = f"unavailable ({err})"
-        else:
+        # the independent reference: scipy DOP853 with terminal events, modes by brute force.
+        # Its events are sign changes between its steps, with no guarantee: a root pair inside
+        # one step (a stick of ~0.1 ms, fuzz seed 1225) passes unseen. On a disagreement it
+        # runs again with steps REF_REFINE times shorter before giving its verdict; the
+        # disagreement of an Exact run that is wrong does not shrink with the reference's step
+        step = REF_STEP / max(sy.omega_max, max(h.omega for h in source.terms))
+        ref = Reference.of(sy, _track_fn(exc, sy.input_delays))
+        for refined in (False, True):
+            try:
+                Y, ref_events = ref.solve(np.zeros(2 * sy.n_dof), T, ex.t[g],
+                                          max_step=step / REF_REFINE if refined else step)
+            except RuntimeError as err:
+                # the reference itself undecided (`Reference.solve`): no verdict from it,
+                # reported; Karnopp's convergence below still holds Exact to account
+                out["vs_reference"] = f"unavailable ({err})"
+                break
             d = float(np.abs(Y[:, :sy.n_dof] - ex.q[g]).max())
             out["vs_reference"] = d
-            assert d <= 1e-8, f"exact vs the independent reference: {d:.1e} m"
+            out["reference_refined"] = refined
+            if d <= 1e-8:
+                break
+        else:
+            raise AssertionError(f"exact vs the independent reference: {d:.1e} m (also with "
+                                 f"its steps {REF_REFINE} times shorter)")
     else:
         # a load-dependent normal force: the DOP853 propagator (a numerical method, no
         # guarantee: its own chattering or missed grazings are reported, not failed)

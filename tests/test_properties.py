@@ -49,6 +49,11 @@ FOUND = [
     # 64 roundings; judged lifted again, the contact fired again at once: "chattering"
     dict(seed=745677493, n_bodies=3, n_friction=2, pitch=False, damping=False,
          kinetic_ratio=1.0, loaded=True, kind="harmonic"),
+    # element 1 sticks for 123 us (t = 0.06878 s): the reference's steps passed the root pair
+    # unseen (2.3e-8 m off Exact, which its DOP853 propagation matched to 4e-16 m, the same 86
+    # events); with its steps 20 times shorter it finds the stick, 1.3e-12 m from Exact
+    dict(seed=177324748, n_bodies=2, n_friction=3, pitch=True, damping=True,
+         kinetic_ratio=1.0, loaded=False, kind="spline"),
 ]
 # (the draws whose DOP853 cross-check stopped as false chattering, reported "unavailable",
 # are tests/integrate/test_loaded_friction.py::test_numerical_propagation_sees_a_slip_... and

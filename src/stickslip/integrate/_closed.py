@@ -45,7 +45,7 @@ EPS = 2.220446049250313e-16
 LEVEL2 = -1
 ZERO_ULPS = 64.0  # a value within this many roundings of its terms' scale is zero
 CLEAR_ULPS = 6.4e4  # a slope beyond 1e3 times that is clearly nonzero
-ROW_DOTS = 12  # `layout_term`: bodies up to which the rows of v' are dot products
+ROW_DOTS = 12  # `layout_term`: DOFs up to which the rows of v' are dot products
 
 #: the propagator's work arrays: closed states at the cell ends, harmonics, Taylor vectors and
 #: their magnitudes, polynomial coefficients and scales, the root stack, event values and slopes
@@ -105,13 +105,13 @@ def layout_term(Ax, AdT, slot, X, k, f, n, n2, nx, acc, Br, forced, sv, om, h):
     """``X[k] = f At X[k-1]`` from the layout of At (`_closed_data.ClosedCache`): q' = v, the
     rows of v', each channel's generator shifted, the rows of the constant and of the third
     derivatives zero: from a fifth of the products on a four-channel vehicle (174 of 841).
-    The rows of v': up to `ROW_DOTS` bodies, one `_linalg.dot` per row of ``Ax`` (At's rows,
+    The rows of v': up to `ROW_DOTS` DOFs, one `_linalg.dot` per row of ``Ax`` (At's rows,
     contiguous; four partial sums side by side); beyond, the block stored transposed
     (``AdT``), its rows accumulated side by side over the columns, which pays once the rows
-    fill several vector registers (the 24-body chain; measured both ways: 6 bodies with 4
-    channels 137 -> 93 ns a term, 2 bodies 30 -> 17, 24 bodies 373 vs 489). With ``forced``
-    (a resonant harmonic) the forcing ``Br s(t)`` enters v' with the harmonics' exact
-    derivatives. Returns the term's largest magnitude."""
+    fill several vector registers (the 24-body chain; measured both ways at run-time sizes:
+    6 DOFs with 4 channels 137 -> 93 ns a term, 2 DOFs 30 -> 17, 24 DOFs 373 vs 489). With
+    ``forced`` (a resonant harmonic) the forcing ``Br s(t)`` enters v' with the harmonics'
+    exact derivatives. Returns the term's largest magnitude."""
     nrm = 0.0
     if n <= ROW_DOTS:
         for i in range(n):

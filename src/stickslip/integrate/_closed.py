@@ -29,7 +29,7 @@ from numba import njit
 
 from ..codes import MAX_STEPS, STEP_TOO_SMALL, SUCCESS
 from ._closed_data import (
-    CHEAP2, JMAX, knot_merge, knot_search, next_knot, poly_state, set_harmonics,
+    CHEAP2, EPS, JMAX, knot_merge, knot_search, next_knot, poly_state, set_harmonics,
 )
 from ._inputs import SLOPE_ULPS, slope_scale
 from ._linalg import dot
@@ -39,7 +39,6 @@ from ._poly import (
     KMAX, first_root, hermite_min, leading_zeros, pder, pval, settled,
 )
 
-EPS = 2.220446049250313e-16
 #: `advance`'s status "build the cached propagators of level-2 slot ``cc.l2of[slot]``, then call
 #: me again with ``resume``" (internal: never a run's status)
 LEVEL2 = -1

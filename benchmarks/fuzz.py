@@ -14,7 +14,9 @@ The draws are a fixed sequence for a seed, so a long run can be done in parts: `
 runs draws K..n-1 (a run stopped after K structures continues there). About 1 CPU-second a
 structure on a 2-core machine once each worker has compiled its kernels (the first hundred
 draws compile them: minutes); most of it in the Python/scipy reference, which steps DOP853 at
-most 1/126 of the fastest period so as not to step over an event. 10⁴ take about 1.5 hours
+most 1/126 of the fastest period so as not to step over an event (where it disagrees with
+Exact it runs again with steps 20 times shorter; the summary counts those draws as
+``reference_refined``). 10⁴ take about 1.5 hours
 with ``--jobs 2`` on two free cores; run it in parts with ``--start``.
 """
 
@@ -102,6 +104,8 @@ def main() -> None:
                 for k, v in value.items():
                     if isinstance(v, float):
                         worst[k] = max(worst[k], v)
+                    elif v is True:  # a flag such as "reference_refined": draws counted
+                        tally[k] += 1
                     elif isinstance(v, str):
                         tally[f"cross-check {k} {v.split(' (')[0]}"] += 1
                         print(f"note: {k} {v} for {kw}", file=sys.stderr, flush=True)

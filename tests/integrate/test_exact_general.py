@@ -354,10 +354,15 @@ def test_grid_and_cost_guards_refuse_before_running(t_span, dt_out, what):
 
 
 def test_output_interval_beyond_the_span_costs_no_more():
-    small = simulate(seed_2dof(), Harmonic(0.02, 5.0), Exact(dt_out=1e-3), t_span=1.0)
-    big = simulate(seed_2dof(), Harmonic(0.02, 5.0), Exact(dt_out=1e5), t_span=1.0)
+    # an output interval beyond the span writes the first and last rows and the events' and
+    # costs what one interval over the span costs: the cells of a run without rows, plus at
+    # most one per event (the cell an event leaves short)
+    run = lambda dt, record=True: simulate(seed_2dof(), Harmonic(0.02, 5.0), Exact(dt_out=dt),
+                                           t_span=1.0, record=record)
+    small, span, big, bare = run(1e-3), run(1.0), run(1e5), run(1e-3, record=False)
     assert big.t.size == 2 + 2 * np.unique(big.events["t"]).size
-    assert big.stats.n_steps <= small.stats.n_steps
+    assert big.stats.n_steps == span.stats.n_steps
+    assert big.stats.n_steps <= bare.stats.n_steps + bare.stats.n_events
     assert np.abs(big.q[-1] - small.q[-1]).max() <= 1e-14
 
 

@@ -69,6 +69,14 @@ def new_closed_work(nx, N, ne, R):
         np.zeros(max(R, 1), np.int64), z(nx))
 
 
+@njit(cache=True)
+def row_turns(w, om, dt_out):
+    """Each harmonic's turn over one output interval (``w.rc``, ``w.rs``: cos, sin), once per
+    run: `advance` turns the harmonics from row to row by it."""
+    for k in range(om.size):
+        w.rs[k], w.rc[k] = sin_cos(om[k] * dt_out)
+
+
 # ---------------------------------------------------------------------------------------------
 # polynomials of a cell
 # ---------------------------------------------------------------------------------------------
@@ -527,9 +535,6 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
         J = 1
         nsub = 1
         hstd = hc
-    if record:
-        for k in range(N):
-            rs[k], rc[k] = sin_cos(om[k] * dt_out)
     # the price of a mode's cached propagators in flop-like units (three exponentials, the J
     # row propagators) -- twice their flop count: at 60 nx^3 the 10-DOF Barber wagon bought
     # propagators for modes it then left within a few cells (22-32 % slower, the 6-DOF vehicle
@@ -557,12 +562,26 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
                     tb = gridtime(kg - 1 + J, nint, t0, t1, dt_out)
                 elif at_grid:  # the run's last rows: one Taylor cell over them
                     tb = min(t + hc, t1)
-                else:  # after an event: to the next row, where standard cells resume
-                    tb = tg
+                elif l2of[slot] >= 0 or cost2 <= CHEAP2:
+                    tb = tg  # after an event: to the next row, where standard cells resume
+                else:
+                    # a mode without cached propagators goes by Taylor cells: one to the
+                    # last row within a cell length, not a short one to the next row first
+                    # (the 6-DOF vehicle's 954 events cost as many extra cells)
+                    kk = kg + int((t + hc - tg) / dt_out) if t + hc > tg else kg
+                    while kk > kg and gridtime(kk, nint, t0, t1, dt_out) > t + hc:
+                        kk -= 1
+                    tb = gridtime(kk, nint, t0, t1, dt_out)
             else:
                 T0 = gridtime(kg - 1, nint, t0, t1, dt_out)
-                tb = T0 + (isub + 1) * hstd if isub + 1 < nsub else tg
                 aligned = kg < nint and abs(t - (T0 + isub * hstd)) <= 1e-12 * hstd
+                nxt = isub + 1
+                if not aligned and l2of[slot] < 0 and cost2 > CHEAP2:
+                    # the same after an event: to the last sub-cell end within a cell length
+                    nxt = max(nxt, int((t + hc - T0) / hstd))
+                    while nxt > isub + 1 and T0 + nxt * hstd > t + hc:
+                        nxt -= 1
+                tb = T0 + nxt * hstd if nxt < nsub else tg
         else:
             aligned = t + hstd < t1
             tb = t + hstd if aligned else t1
@@ -760,8 +779,9 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
             za[e] = 1 if abs(gb[e]) <= gtol[e] + 8.0 * EPS * abs(db[e] * tb) else 0
         t = tb
         if record:
-            if nsub > 1:
-                isub += 1
+            if nsub > 1:  # the sub-cells the cell ended in (one, or several after an event)
+                isub = int(math.floor((t - gridtime(kg - 1, nint, t0, t1, dt_out)) / hstd
+                                      + 1e-9))
             if kg <= nint and t == gridtime(kg, nint, t0, t1, dt_out):
                 mechanical(x, sv, Pi, slot, n2, ys[nrow])
                 ts[nrow] = t

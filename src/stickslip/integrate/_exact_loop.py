@@ -343,6 +343,8 @@ def _solve(kind, em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells, 
     nev, einfo, Gi = mc.nev, mc.einfo, mc.Gi
     closed = kind == CLOSED
     cw = CL.new_closed_work(nx, N, ne_max, ci.R)
+    if record:
+        CL.row_turns(cw, ci.om, dt_out)
     nw = NU.new_workspace(n2, NU.stages(tab), ne_max, tab, em.r)
     # ---- output ---------------------------------------------------------------------------
     nint = max(1, int(math.ceil(span / dt_out - 1e-9))) if record else 1

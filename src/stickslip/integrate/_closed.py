@@ -447,6 +447,19 @@ def pval_col(X, K, i, s):
     return v
 
 
+@njit(cache=True, fastmath={"reassoc", "contract"}, _nrt=False)
+def output_row(Pi, slot, yt, s, ys, row):
+    """``ys[row] = yt + Pi s``: an output row from its homogeneous part and its harmonics,
+    each sum reassociated into vector accumulators (as in `rows_cached`: the row is an
+    output, never fed back into the state; 12 sums of 80 terms on the 40-harmonic vehicle)."""
+    nsw = s.size
+    for i in range(ys.shape[1]):
+        a = 0.0
+        for k in range(nsw):
+            a += Pi[slot, i, k] * s[k]
+        ys[row, i] = yt[i] + a
+
+
 @njit(cache=True, inline="always")
 def mechanical(x, sv, Pi, slot, n2, y):
     """``y = y~ + Pi s``: the mechanical state from the closed one."""
@@ -724,8 +737,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
                             srow[2 * k + 1] = b * rc[k] - a * rs[k]
                     sq = (tj - t) / h
                     taylor_at(X, K, n2, sq, False, yr)
-                    for i in range(n2):
-                        ys[nrow + nj, i] = yr[i] + dot(Pi[slot, i], srow, nsw, 0, False, False)
+                    output_row(Pi, slot, yr, srow, ys, nrow + nj)
                     ts[nrow + nj] = tj
                     nj += 1
                 spent[slot] += nj * n2 * (K + nsw + 20 * N)  # what cached rows would save
@@ -783,7 +795,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
                 isub = int(math.floor((t - gridtime(kg - 1, nint, t0, t1, dt_out)) / hstd
                                       + 1e-9))
             if kg <= nint and t == gridtime(kg, nint, t0, t1, dt_out):
-                mechanical(x, sv, Pi, slot, n2, ys[nrow])
+                output_row(Pi, slot, x, sv, ys, nrow)
                 ts[nrow] = t
                 for q in range(m):
                     ms[nrow, q] = mode[q]

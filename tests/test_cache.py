@@ -53,3 +53,31 @@ def test_cached_kernels_are_dropped_when_any_kernel_source_changes(tmp_path):
     (here / "b.py").write_text("y = 3\n")  # another file than the kernel's own
     assert drop_stale(str(tmp_path)) == 2 and not any(f.exists() for f in cached)
     assert drop_stale(str(tmp_path / "missing")) == 0  # no sources there: nothing to do
+
+
+def test_kernels_cached_under_numba_cache_dir_are_dropped_too(tmp_path):
+    """With ``NUMBA_CACHE_DIR`` set, the stale check runs on numba's directory for the kernels'
+    sources there -- the one numba itself writes (its locator's naming, checked on a real
+    kernel in a fresh process)."""
+    from stickslip._cache import drop_stale, numba_cache_path
+
+    pkg = tmp_path / "pkg"
+    here = pkg / "integrate"
+    here.mkdir(parents=True)
+    (here / "k.py").write_text(
+        "from numba import njit\n\n@njit(cache=True)\ndef f(x):\n    return x + 1\n")
+    root = tmp_path / "numba-cache"
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(root))
+    subprocess.run([sys.executable, "-c", "import k; assert k.f(1) == 2"], cwd=here, env=env,
+                   check=True, timeout=600)
+    where = numba_cache_path(str(here), str(root))
+    cached = sorted(os.listdir(where))
+    assert any(n.endswith(".nbi") for n in cached) and any(n.endswith(".nbc") for n in cached)
+    n = len([c for c in cached if c.endswith((".nbi", ".nbc"))])
+    assert drop_stale(str(pkg), str(root)) == n  # no stamp yet: dropped
+    subprocess.run([sys.executable, "-c", "import k; assert k.f(1) == 2"], cwd=here, env=env,
+                   check=True, timeout=600)
+    assert drop_stale(str(pkg), str(root)) == 0  # stamped, unchanged: kept
+    (here / "other.py").write_text("y = 2\n")  # another source than the kernel's own
+    assert drop_stale(str(pkg), str(root)) == n
+    assert not any(c.endswith((".nbi", ".nbc")) for c in os.listdir(where))

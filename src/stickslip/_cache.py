@@ -9,8 +9,9 @@ not writable (unless the user set ``NUMBA_CACHE_DIR``), with a one-line note.
 numba checks a cached kernel against its own source file only, not against the files whose
 functions it inlined: after a ``git checkout`` that changes ``_closed_data.py`` alone, the
 event loop in ``_exact_loop.py`` would load stale code (or fail to find a module). So
-`drop_stale` keeps a hash of all the kernels' sources beside the in-tree cache and deletes the
-cached kernels when it changes.
+`drop_stale` keeps a hash of all the kernels' sources beside their cache -- the in-tree
+``__pycache__``, or numba's directory for them under ``NUMBA_CACHE_DIR`` when that is set
+(`numba_cache_path`) -- and deletes the cached kernels when it changes.
 """
 
 from __future__ import annotations
@@ -47,12 +48,23 @@ def sources_hash(here: str) -> str:
     return h.hexdigest()
 
 
-def drop_stale(package_dir: str) -> int:
-    """Delete the in-tree cached kernels if the sources changed since they were cached (the
-    module docstring); returns how many files were deleted. Quiet: nothing to report but the
-    recompilation, which is what a changed source means anyway."""
+def numba_cache_path(here: str, root: str) -> str:
+    """Where numba caches the kernels of the source directory ``here`` under
+    ``NUMBA_CACHE_DIR = root``: ``<root>/<dir name>_<sha1 of its absolute path>`` (numba's
+    ``_CacheLocator.get_suitable_cache_subpath``)."""
+    path = os.path.abspath(here)
+    digest = hashlib.sha1(path.encode()).hexdigest()
+    return os.path.join(root, f"{os.path.basename(path)}_{digest}")
+
+
+def drop_stale(package_dir: str, cache_root: str | None = None) -> int:
+    """Delete the cached kernels -- in-tree, or under ``cache_root`` (``NUMBA_CACHE_DIR``) --
+    if the sources changed since they were cached (the module docstring); returns how many
+    files were deleted. Quiet: nothing to report but the recompilation, which is what a
+    changed source means anyway."""
     here = os.path.join(package_dir, "integrate")
-    pyc = os.path.join(here, "__pycache__")
+    pyc = os.path.join(here, "__pycache__") if cache_root is None else \
+        numba_cache_path(here, cache_root)
     stamp = os.path.join(pyc, STAMP)
     try:
         want = sources_hash(here)
@@ -84,13 +96,13 @@ def configure() -> None:
     package_dir = os.path.dirname(os.path.abspath(__file__))
     d = cache_dir(package_dir)
     if d is None:
-        if not os.environ.get("NUMBA_CACHE_DIR"):
-            drop_stale(package_dir)
+        drop_stale(package_dir, os.environ.get("NUMBA_CACHE_DIR") or None)
         return
     try:
         os.makedirs(d, mode=0o700, exist_ok=True)
     except OSError:
         return  # nothing writable: numba reports it
     os.environ["NUMBA_CACHE_DIR"] = d
+    drop_stale(package_dir, d)
     print(f"stickslip: note: the package directory is not writable; compiled kernels are "
           f"cached in {d}", file=sys.stderr)

@@ -95,14 +95,12 @@ def drop_stale(package_dir: str, cache_root: str | None = None) -> int:
 def configure() -> None:
     package_dir = os.path.dirname(os.path.abspath(__file__))
     d = cache_dir(package_dir)
-    if d is None:
-        drop_stale(package_dir, os.environ.get("NUMBA_CACHE_DIR") or None)
-        return
-    try:
-        os.makedirs(d, mode=0o700, exist_ok=True)
-    except OSError:
-        return  # nothing writable: numba reports it
-    os.environ["NUMBA_CACHE_DIR"] = d
-    drop_stale(package_dir, d)
-    print(f"stickslip: note: the package directory is not writable; compiled kernels are "
-          f"cached in {d}", file=sys.stderr)
+    if d is not None:
+        try:
+            os.makedirs(d, mode=0o700, exist_ok=True)
+        except OSError:
+            return  # nothing writable: numba reports it
+        os.environ["NUMBA_CACHE_DIR"] = d
+        print(f"stickslip: note: the package directory is not writable; compiled kernels "
+              f"are cached in {d}", file=sys.stderr)
+    drop_stale(package_dir, os.environ.get("NUMBA_CACHE_DIR") or None)

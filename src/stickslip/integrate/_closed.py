@@ -500,6 +500,23 @@ def torn_at_knot(Gz, m, r, bk, coef, t, mode, ul, x, n2, torn, kc):
     return anyt
 
 
+@njit(cache=True, inline="always")
+def last_end(T, step, k, limit):
+    """The largest ``k' >= k`` with ``T + k' step <= limit`` (k if none): the last output row
+    (``T = t0``, ``step = dt_out``) or sub-cell end (``T`` the interval's start, ``step`` the
+    sub-cell) that a Taylor cell of length up to ``limit - t`` reaches."""
+    kk = max(k, int((limit - T) / step))
+    while kk > k and T + kk * step > limit:
+        kk -= 1
+    return kk
+
+
+@njit(cache=True, inline="always")
+def sub_index(t, T0, hstd):
+    """The sub-cells of length ``hstd`` done at t in the output interval starting at T0."""
+    return int(math.floor((t - T0) / hstd + 1e-9))
+
+
 @njit(cache=True, _nrt=False)
 def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slot, ne, einfo,
             cc, w, za, kz, fire, torn, ts, ys, ms, isev, nrow, kg, counters, resume):
@@ -553,11 +570,16 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
     # propagators for modes it then left within a few cells (22-32 % slower, the 6-DOF vehicle
     # 5-12 %; the seed and 100 harmonics unchanged, measured)
     cost2 = 2.0 * (60.0 * nx * nx * nx + J * n2 * (nx + nsw) * nx)
+    # a mode without cached propagators, too dear to buy them at once, goes by Taylor cells:
+    # after an event, one to the last row (sub-cell end) within a cell length, not a short one
+    # to the next row first (the 6-DOF vehicle's 954 events cost as many extra cells). It
+    # holds for the whole call: `advance` returns as soon as the mode buys them
+    by_taylor = l2of[slot] < 0 and cost2 > CHEAP2
     tknot = next_knot(R, bk, t + knot_merge(t), kc) if R > 0 else np.inf
     isub = 0  # with nsub > 1: sub-cells done in the current output interval
     if record and nsub > 1:
         T0 = gridtime(kg - 1, nint, t0, t1, dt_out)
-        isub = int(math.floor((t - T0) / hstd + 1e-9))
+        isub = sub_index(t, T0, hstd)
     n_cells = counters[0]
     while True:
         if n_cells >= max_cells:
@@ -575,25 +597,16 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
                     tb = gridtime(kg - 1 + J, nint, t0, t1, dt_out)
                 elif at_grid:  # the run's last rows: one Taylor cell over them
                     tb = min(t + hc, t1)
-                elif l2of[slot] >= 0 or cost2 <= CHEAP2:
-                    tb = tg  # after an event: to the next row, where standard cells resume
-                else:
-                    # a mode without cached propagators goes by Taylor cells: one to the
-                    # last row within a cell length, not a short one to the next row first
-                    # (the 6-DOF vehicle's 954 events cost as many extra cells)
-                    kk = kg + int((t + hc - tg) / dt_out) if t + hc > tg else kg
-                    while kk > kg and gridtime(kk, nint, t0, t1, dt_out) > t + hc:
-                        kk -= 1
-                    tb = gridtime(kk, nint, t0, t1, dt_out)
+                elif by_taylor:  # after an event: one Taylor cell (above)
+                    tb = gridtime(last_end(t0, dt_out, kg, t + hc), nint, t0, t1, dt_out)
+                else:  # after an event: to the next row, where standard cells resume
+                    tb = tg
             else:
                 T0 = gridtime(kg - 1, nint, t0, t1, dt_out)
                 aligned = kg < nint and abs(t - (T0 + isub * hstd)) <= 1e-12 * hstd
                 nxt = isub + 1
-                if not aligned and l2of[slot] < 0 and cost2 > CHEAP2:
-                    # the same after an event: to the last sub-cell end within a cell length
-                    nxt = max(nxt, int((t + hc - T0) / hstd))
-                    while nxt > isub + 1 and T0 + nxt * hstd > t + hc:
-                        nxt -= 1
+                if by_taylor and not aligned:
+                    nxt = last_end(T0, hstd, nxt, t + hc)
                 tb = T0 + nxt * hstd if nxt < nsub else tg
         else:
             aligned = t + hstd < t1
@@ -792,8 +805,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
         t = tb
         if record:
             if nsub > 1:  # the sub-cells the cell ended in (one, or several after an event)
-                isub = int(math.floor((t - gridtime(kg - 1, nint, t0, t1, dt_out)) / hstd
-                                      + 1e-9))
+                isub = sub_index(t, gridtime(kg - 1, nint, t0, t1, dt_out), hstd)
             if kg <= nint and t == gridtime(kg, nint, t0, t1, dt_out):
                 output_row(Pi, slot, x, sv, ys, nrow)
                 ts[nrow] = t

@@ -8,14 +8,20 @@ right-hand side costs ~40 ns instead of ~180 ns, measured) and the input through
 
 State ``y = [q, v]`` (2n). `powers` gives, at a state the RHS just evaluated, ``P_in`` (work
 rate of the track on the structure, ``sum_e F_e beta_e . u'``), ``P_fric`` (``sum_j Ff_j
-vrel_j``) and ``P_visc`` (``sum_d c_d vrel_d^2``); the `work_integrals_*` kernels integrate them
+vrel_j``) and ``P_visc`` (``sum_d c_d vrel_d^2``); `work_integrals` integrates them
 over each accepted step with the step's own stages and weights -- on demand, outside the timed
 solve -- so that ``E(t) - E(0) = W_in - W_fric - W_visc`` can be checked.
 
 The treatment is a compile-time constant of the solvers (`rk_solve_regularized`,
 `rk_solve_karnopp`): measured, a runtime branch on it costs 30%. The sizes are run-time values,
 so one compiled signature serves every structure (sizes as compile-time constants ran the seed's
-tanh case 11% faster but compiled 15-30 s for every new shape).
+tanh case 11% faster but compiled 15-30 s for every new shape). Each solver inlines `rhs` at
+one call only, the stage loop's; everything outside the step loop (first derivative, initial
+step, `evaluate_rows`, `work_integrals`) calls one shared out-of-line copy, `rhs_any`, with the
+treatment a run-time value. numba's inliner deep-copies the callee's IR at every inlined call,
+so the five solvers with six inlined copies each and their ten rows and works kernels compiled
+for 413 s; now 171 s, at the same speed (the seed's Karnopp 9 % faster, the 6-DOF vehicle's
+within 2 %) and bit-identical results.
 """
 
 from __future__ import annotations
@@ -192,6 +198,17 @@ def rhs(t, y, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, sl, eom, eOm, eknots, ecoef
             out[k, 2 * n + j] = fb[4, j]
 
 
+@njit(cache=True, _nrt=False)
+def rhs_any(t, y, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, sl, eom, eOm, eknots, ecoef, edelays, tcode,
+            tpar, z, rv, F, fb, ib, Gw, out, k):
+    """`rhs` out of line, for every treatment (``tcode`` a run-time value): the calls outside
+    the step loop (first derivative, initial-step probe, rows, work integrals) share this one
+    compiled copy. Each inlined copy of `rhs` costs ~10 s of numba's compile (its inliner
+    deep-copies the callee's IR); a solver inlines it only at its one call in the step loop."""
+    rhs(t, y, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, sl, eom, eOm, eknots, ecoef, edelays, tcode,
+        tpar, z, rv, F, fb, ib, Gw, out, k)
+
+
 @njit(cache=True)
 def powers(km, z, rv, F):
     """Powers (W) at the state `rhs` just evaluated: track input ``sum_e F_e beta_e . u'``,
@@ -293,8 +310,8 @@ def _rk_solve(km, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
     ynew = np.empty(ny)
     err = np.empty(ny)
     y = y0.copy()
-    rhs(t0, y, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, sl, eom, eOm, eknots, ecoef, edelays, tcode, tpar,
-        z, rv, F, fb, ib, Gw, Kst, 0)
+    rhs_any(t0, y, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, sl, eom, eOm, eknots, ecoef, edelays, tcode,
+            tpar, z, rv, F, fb, ib, Gw, Kst, 0)
     nfev = 1
     if first_step > 0.0:
         h_abs = first_step
@@ -310,8 +327,8 @@ def _rk_solve(km, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
         h0 = initial_step_h0(d0, d1, interval)
         for i in range(ny):
             ytmp[i] = y[i] + h0 * Kst[0, i]
-        rhs(t0 + h0, ytmp, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, sl, eom, eOm, eknots, ecoef, edelays, tcode,
-            tpar, z, rv, F, fb, ib, Gw, Kst, ns)
+        rhs_any(t0 + h0, ytmp, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, sl, eom, eOm, eknots, ecoef,
+                edelays, tcode, tpar, z, rv, F, fb, ib, Gw, Kst, ns)
         nfev += 1
         for i in range(ny):
             err[i] = (Kst[ns, i] - Kst[0, i]) / (atol[i] + abs(y[i]) * rtol)
@@ -349,22 +366,25 @@ def _rk_solve(km, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
                 t_new = t1
             h = t_new - t
             h_abs = abs(h)
-            # one RK step (scipy.integrate._ivp.rk.rk_step)
-            for s in range(1, ns):
-                for i in range(ny):
-                    acc = 0.0
-                    for j in range(s):
-                        acc += A[s, j] * Kst[j, i]
-                    ytmp[i] = y[i] + h * acc
-                rhs(t + C[s] * h, ytmp, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, sl, eom, eOm, eknots, ecoef, edelays,
-                    tcode, tpar, z, rv, F, fb, ib, Gw, Kst, s)
-            for i in range(ny):
-                acc = 0.0
-                for j in range(ns):
-                    acc += B[j] * Kst[j, i]
-                ynew[i] = y[i] + h * acc
-            rhs(t + h, ynew, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, sl, eom, eOm, eknots, ecoef, edelays, tcode,
-                tpar, z, rv, F, fb, ib, Gw, Kst, ns)
+            # one RK step (scipy.integrate._ivp.rk.rk_step); stage ns is the new state (FSAL),
+            # left in ynew: one call of rhs, so one inlined copy
+            for s in range(1, ns + 1):
+                if s < ns:
+                    for i in range(ny):
+                        acc = 0.0
+                        for j in range(s):
+                            acc += A[s, j] * Kst[j, i]
+                        ynew[i] = y[i] + h * acc
+                    ts_ = t + C[s] * h
+                else:
+                    for i in range(ny):
+                        acc = 0.0
+                        for j in range(ns):
+                            acc += B[j] * Kst[j, i]
+                        ynew[i] = y[i] + h * acc
+                    ts_ = t + h
+                rhs(ts_, ynew, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, sl, eom, eOm, eknots, ecoef,
+                    edelays, tcode, tpar, z, rv, F, fb, ib, Gw, Kst, s)
             nfev += ns
             for i in range(ny):
                 acc = 0.0
@@ -420,8 +440,12 @@ def rk_solve_karnopp(km, exc, tpar, A, B, C, E, error_order, t0, t1, y0,
                      rtol, atol, first_step, max_step, max_steps, record)
 
 
-@njit(cache=True, inline="always")
-def _evaluate_rows(km, exc, tcode, tpar, ts, ys):
+@njit(cache=True)
+def evaluate_rows(km, exc, tcode, tpar, ts, ys):
+    """Track input, accelerations, relative velocities and friction forces at the recorded
+    states of a run of treatment ``tcode``: ``(u, du, acc, vrel, Ff)``, time-major. The
+    friction law depends on ``(t, y)`` only, so these are exactly the values the integrator
+    used (`rhs_any` and the solver's inlined `rhs` do the same arithmetic)."""
     L, Wm, G, fs, fk = km.L, km.Wm, km.G, km.fs, km.fk
     Nr, n0, ld = km.Nr, km.n0, km.ld
     sl = km.sl
@@ -440,8 +464,8 @@ def _evaluate_rows(km, exc, tcode, tpar, ts, ys):
     for k in range(N):
         for i in range(ny):
             y[i] = ys[k, i]
-        rhs(ts[k], y, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, sl, eom, eOm, eknots, ecoef, edelays, tcode, tpar,
-            z, rv, F, fb, ib, Gw, dy, 0)
+        rhs_any(ts[k], y, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, sl, eom, eOm, eknots, ecoef, edelays,
+                tcode, tpar, z, rv, F, fb, ib, Gw, dy, 0)
         for i in range(r):
             u[k, i] = z[2 * n + i]
             du[k, i] = z[2 * n + r + i]
@@ -453,8 +477,14 @@ def _evaluate_rows(km, exc, tcode, tpar, ts, ys):
     return Rows(u, du, acc, vrel, Ff)
 
 
-@njit(cache=True, inline="always")
-def _work_integrals(km, exc, tcode, tpar, A, B, C, ts, ys, hs):
+@njit(cache=True)
+def work_integrals(km, exc, tcode, tpar, A, B, C, ts, ys, hs):
+    """Cumulative works (N, 3: track input, friction, viscous) of a run of treatment ``tcode``.
+
+    Re-evaluates each accepted step's stages (``A``, ``C`` of the tableau that made it: same
+    arithmetic, so the same values) and weights the powers by ``B``, the quadrature consistent
+    with the integration -- computed on demand, outside the timed solve.
+    """
     L, Wm, G, fs, fk = km.L, km.Wm, km.G, km.fs, km.fk
     Nr, n0, ld = km.Nr, km.n0, km.ld
     sl = km.sl
@@ -487,8 +517,8 @@ def _work_integrals(km, exc, tcode, tpar, A, B, C, ts, ys, hs):
                     for j in range(s):
                         a_ += A[s, j] * Kst[j, i]
                     ytmp[i] = y[i] + h * a_
-            rhs(ts[k] + C[s] * h, ytmp, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, sl, eom, eOm, eknots, ecoef, edelays,
-                tcode, tpar, z, rv, F, fb, ib, Gw, Kst, s)
+            rhs_any(ts[k] + C[s] * h, ytmp, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, sl, eom, eOm, eknots,
+                    ecoef, edelays, tcode, tpar, z, rv, F, fb, ib, Gw, Kst, s)
             p = powers(km, z, rv, F)
             for c_ in range(3):
                 Pst[s, c_] = p[c_]
@@ -500,35 +530,8 @@ def _work_integrals(km, exc, tcode, tpar, A, B, C, ts, ys, hs):
     return works
 
 
-@njit(cache=True)
-def evaluate_rows_regularized(km, exc, tpar, ts, ys):
-    """Track input, accelerations, relative velocities and friction forces at the recorded
-    states of a tanh run: ``(u, du, acc, vrel, Ff)``, time-major. The friction law depends on
-    ``(t, y)`` only, so these are exactly the values the integrator used."""
-    return _evaluate_rows(km, exc, REGULARIZED, tpar, ts, ys)
 
 
-@njit(cache=True)
-def evaluate_rows_karnopp(km, exc, tpar, ts, ys):
-    """`evaluate_rows_regularized` for a Karnopp run."""
-    return _evaluate_rows(km, exc, KARNOPP, tpar, ts, ys)
-
-
-@njit(cache=True)
-def work_integrals_regularized(km, exc, tpar, A, B, C, ts, ys, hs):
-    """Cumulative works (N, 3: track input, friction, viscous) of a tanh run.
-
-    Re-evaluates each accepted step's stages (``A``, ``C`` of the tableau that made it: same
-    arithmetic, so the same values) and weights the powers by ``B``, the quadrature consistent
-    with the integration -- computed on demand, outside the timed solve.
-    """
-    return _work_integrals(km, exc, REGULARIZED, tpar, A, B, C, ts, ys, hs)
-
-
-@njit(cache=True)
-def work_integrals_karnopp(km, exc, tpar, A, B, C, ts, ys, hs):
-    """`work_integrals_regularized` for a Karnopp run."""
-    return _work_integrals(km, exc, KARNOPP, tpar, A, B, C, ts, ys, hs)
 
 
 @njit(cache=True)
@@ -547,24 +550,8 @@ def rk_solve_karnopp_loaded(km, exc, tpar, A, B, C, E, error_order, t0, t1, y0,
                      rtol, atol, first_step, max_step, max_steps, record)
 
 
-@njit(cache=True)
-def evaluate_rows_regularized_loaded(km, exc, tpar, ts, ys):
-    return _evaluate_rows(km, exc, REGULARIZED_LOADED, tpar, ts, ys)
 
 
-@njit(cache=True)
-def evaluate_rows_karnopp_loaded(km, exc, tpar, ts, ys):
-    return _evaluate_rows(km, exc, KARNOPP_LOADED, tpar, ts, ys)
-
-
-@njit(cache=True)
-def work_integrals_regularized_loaded(km, exc, tpar, A, B, C, ts, ys, hs):
-    return _work_integrals(km, exc, REGULARIZED_LOADED, tpar, A, B, C, ts, ys, hs)
-
-
-@njit(cache=True)
-def work_integrals_karnopp_loaded(km, exc, tpar, A, B, C, ts, ys, hs):
-    return _work_integrals(km, exc, KARNOPP_LOADED, tpar, A, B, C, ts, ys, hs)
 
 
 @njit(cache=True)
@@ -576,12 +563,3 @@ def rk_solve_dynamic(km, exc, tpar, A, B, C, E, error_order, t0, t1, y0,
     return _rk_solve(km, exc, DYNAMIC, tpar, A, B, C, E, error_order, t0, t1, y0,
                      rtol, atol, first_step, max_step, max_steps, record)
 
-
-@njit(cache=True)
-def evaluate_rows_dynamic(km, exc, tpar, ts, ys):
-    return _evaluate_rows(km, exc, DYNAMIC, tpar, ts, ys)
-
-
-@njit(cache=True)
-def work_integrals_dynamic(km, exc, tpar, A, B, C, ts, ys, hs):
-    return _work_integrals(km, exc, DYNAMIC, tpar, A, B, C, ts, ys, hs)

@@ -22,22 +22,20 @@ from ._inputs import input_scales
 from ._warm import once
 from .tableau import TABLEAUS
 
-#: treatment class -> (solver, rows, works): the compiled specializations
+#: treatment class -> (solver, treatment code): the compiled specializations of the solver
+#: (the rows and works kernels, outside the timed solve, serve every code)
 _KERNELS = {
-    Regularized: (_rk.rk_solve_regularized, _rk.evaluate_rows_regularized,
-                  _rk.work_integrals_regularized),
-    Karnopp: (_rk.rk_solve_karnopp, _rk.evaluate_rows_karnopp, _rk.work_integrals_karnopp),
-    LuGreModel: (_rk.rk_solve_dynamic, _rk.evaluate_rows_dynamic, _rk.work_integrals_dynamic),
-    DahlModel: (_rk.rk_solve_dynamic, _rk.evaluate_rows_dynamic, _rk.work_integrals_dynamic),
+    Regularized: (_rk.rk_solve_regularized, _rk.REGULARIZED),
+    Karnopp: (_rk.rk_solve_karnopp, _rk.KARNOPP),
+    LuGreModel: (_rk.rk_solve_dynamic, _rk.DYNAMIC),
+    DahlModel: (_rk.rk_solve_dynamic, _rk.DYNAMIC),
 }
 #: the dynamic models: one internal state per friction element
 DYNAMIC = (LuGreModel, DahlModel)
 #: the general specializations: load-dependent friction, Stribeck and viscous slip laws
 _KERNELS_LOADED = {
-    Regularized: (_rk.rk_solve_regularized_loaded, _rk.evaluate_rows_regularized_loaded,
-                  _rk.work_integrals_regularized_loaded),
-    Karnopp: (_rk.rk_solve_karnopp_loaded, _rk.evaluate_rows_karnopp_loaded,
-              _rk.work_integrals_karnopp_loaded),
+    Regularized: (_rk.rk_solve_regularized_loaded, _rk.REGULARIZED_LOADED),
+    Karnopp: (_rk.rk_solve_karnopp_loaded, _rk.KARNOPP_LOADED),
 }
 
 
@@ -107,7 +105,7 @@ def solve(system, excitation, treatment, s) -> RunOutput:
     try:
         general = not isinstance(treatment, DYNAMIC) and (
             system.loaded.any() or system.nonlinear_slip.any())
-        solver, evaluate, works = (_KERNELS_LOADED if general else _KERNELS)[type(treatment)]
+        solver, tcode = (_KERNELS_LOADED if general else _KERNELS)[type(treatment)]
     except KeyError:
         raise TypeError(f"no Runge-Kutta kernel for {type(treatment).__name__}") from None
     tab = TABLEAUS[s.integrator]
@@ -131,12 +129,12 @@ def solve(system, excitation, treatment, s) -> RunOutput:
     hs = np.full(ts.size, np.nan)  # h = t_new - t exactly, so the differences are the steps
     if s.record:
         hs[1:] = np.diff(ts)
-    rows = evaluate(km, exc, tpar, ts, ys)
+    rows = _rk.evaluate_rows(km, exc, tcode, tpar, ts, ys)
     return RunOutput(
         t=ts, y=ys, a=rows.acc, u=rows.u, du=rows.du, vrel=rows.vrel, Ff=rows.Ff,
         mode=_modes(treatment, rows.vrel, rows.Ff,
                     system.kinetic_force(ys[:, :2 * system.n_dof], rows.u, rows.du)), h=hs,
-        work=lambda: works(km, exc, tpar, A, B, C, ts, ys, hs),
+        work=lambda: _rk.work_integrals(km, exc, tcode, tpar, A, B, C, ts, ys, hs),
         n_steps=run.n_steps, n_rejected=run.n_rejected, nfev=run.nfev, wall_time_s=wall,
         status=run.status, integrator=s.integrator, t_stop=float(ts[-1]),
         settings={"rtol": s.rtol, "atol": atol.tolist(), "record": s.record, "max_step": h_max},

@@ -19,3 +19,19 @@ def seed():
 def seed_input():
     """The seed's Fig. 2 case: A = 20 mm, omega = 5 rad/s."""
     return Harmonic(0.02, 5.0)
+
+
+def pytest_collection_finish(session):
+    """A broad run on a cold kernel cache compiles every kernel family first, in parallel
+    processes (`stickslip.precompile`: ~5 of the suite's ~12 minutes of compiling saved on 2
+    cores); a run of a few tests compiles only what those use, as they run."""
+    if len(session.items) < 100 or hasattr(session.config, "workerinput"):
+        return
+    from stickslip.precompile import is_precompiled, precompile
+
+    if is_precompiled():
+        return
+    tr = session.config.pluginmanager.get_plugin("terminalreporter")
+    say = tr.write_line if tr is not None else (lambda line: None)
+    say("stickslip: the kernel cache is cold: compiling every kernel family in parallel first")
+    precompile(progress=lambda line: say(f"stickslip: {line}"))

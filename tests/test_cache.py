@@ -21,12 +21,15 @@ def test_cache_dir_falls_back_when_the_package_is_read_only(tmp_path):
 
 def test_import_with_a_chosen_cache_dir_and_no_home(tmp_path):
     """With HOME unset and NUMBA_CACHE_DIR pointing to a fresh directory, the package imports,
-    runs, and caches there (what the fallback arranges on a read-only install)."""
+    runs a kernel, and caches it there (what the fallback arranges on a read-only install).
+    A small kernel: numba's cache locator is the same for every kernel, and a solver would
+    compile for a minute here (a fresh cache)."""
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
     env.pop("HOME", None)
-    code = ("from stickslip import simulate, seed_2dof, Harmonic, Karnopp; "
-            "print(simulate(seed_2dof(), Harmonic(0.02, 5.0), Karnopp(), t_span=0.2)"
-            ".stats.status)")
+    code = ("import math, numpy as np, stickslip; "
+            "from stickslip.integrate._trig import harmonics_at; "
+            "s = np.empty(2); harmonics_at(np.array([2.0]), 0.25, s); "
+            "print('success' if abs(s[0] - math.sin(0.5)) < 1e-15 else s)")
     p = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
                        timeout=600)
     assert p.returncode == 0, p.stderr
@@ -81,3 +84,25 @@ def test_kernels_cached_under_numba_cache_dir_are_dropped_too(tmp_path):
     (here / "other.py").write_text("y = 2\n")  # another source than the kernel's own
     assert drop_stale(str(pkg), str(root)) == n
     assert not any(c.endswith((".nbi", ".nbc")) for c in os.listdir(where))
+
+
+def test_precompile_records_a_complete_run_and_checks_its_arguments(tmp_path, monkeypatch):
+    """`precompile` returns at once when a stamp for these sources, Python and numba is
+    beside the cache (and only then); a bad ``jobs`` is a clear error."""
+    import pytest
+
+    from stickslip import precompile as P
+
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    with pytest.raises(ValueError, match="jobs must be a positive integer, got 0"):
+        P.precompile(jobs=0)
+    assert not P.is_precompiled()
+    path = P._stamp_path()
+    assert path.startswith(str(tmp_path))
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    with open(path, "w") as fh:
+        fh.write(P._fingerprint() + "\n")
+    assert P.is_precompiled() and P.precompile() == {}  # nothing compiled, no process started
+    with open(path, "w") as fh:
+        fh.write("0" * 64 + " python 3.11.0 numba 0.0\n")  # other sources
+    assert not P.is_precompiled()

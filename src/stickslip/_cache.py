@@ -57,14 +57,21 @@ def numba_cache_path(here: str, root: str) -> str:
     return os.path.join(root, f"{os.path.basename(path)}_{digest}")
 
 
+def kernel_cache_path(package_dir: str, environ=os.environ) -> str:
+    """The directory numba caches the kernels in: the in-tree ``integrate/__pycache__``, or
+    numba's directory for them under ``NUMBA_CACHE_DIR`` when that is set."""
+    here = os.path.join(package_dir, "integrate")
+    root = environ.get("NUMBA_CACHE_DIR")
+    return numba_cache_path(here, root) if root else os.path.join(here, "__pycache__")
+
+
 def drop_stale(package_dir: str, cache_root: str | None = None) -> int:
     """Delete the cached kernels -- in-tree, or under ``cache_root`` (``NUMBA_CACHE_DIR``) --
     if the sources changed since they were cached (the module docstring); returns how many
     files were deleted. Quiet: nothing to report but the recompilation, which is what a
     changed source means anyway."""
     here = os.path.join(package_dir, "integrate")
-    pyc = os.path.join(here, "__pycache__") if cache_root is None else \
-        numba_cache_path(here, cache_root)
+    pyc = kernel_cache_path(package_dir, {"NUMBA_CACHE_DIR": cache_root} if cache_root else {})
     stamp = os.path.join(pyc, STAMP)
     try:
         want = sources_hash(here)

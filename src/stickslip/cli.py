@@ -707,6 +707,27 @@ def fit(loops, law, hidden, holdout, displacement, fixed, free, out) -> None:
                f"samples; wrote {out}/fit.json, fit.png, fit.csv")
 
 
+@cli.command()
+@click.option("--jobs", type=click.IntRange(min=1), default=None,
+              help="Processes compiling at once [default: the machine's cores].")
+@click.option("--force", is_flag=True,
+              help="Compile again even if a complete precompile of these sources is recorded.")
+def precompile(jobs, force) -> None:
+    """Compile every kernel into numba's cache now, in parallel (~3 min on 2 cores), so that
+    every treatment's first run starts in about a second.
+
+    Example: stickslip precompile --jobs 4
+    """
+    from .precompile import precompile as run
+
+    done = run(jobs=jobs, force=force, progress=lambda line: click.echo(line, err=True))
+    if not done:
+        click.echo("already precompiled for these sources (use --force to compile again)")
+        return
+    click.echo(f"compiled {len(done)} kernel families: "
+               + ", ".join(f"{k} {v:.0f} s" for k, v in done.items()))
+
+
 class _Terminated(BaseException):
     """SIGTERM, raised in the main thread so that every ``finally`` runs: partial outputs are
     removed (`stickslip.io.atomic_write`), sweep workers are stopped, the journal is kept."""

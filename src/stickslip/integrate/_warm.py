@@ -17,3 +17,16 @@ def once(key: Hashable, run: Callable[[], object]) -> None:
     if key not in _DONE:
         run()
         _DONE.add(key)
+
+
+def readonly(*arrays):
+    """Read-only views of ``arrays``: numba compiles a kernel per array writability, and a
+    `Result` freezes its arrays -- some of them the very arrays a run passes later to its
+    works kernel, others copies -- so a lazily evaluated kernel would otherwise see either
+    (a second 35 s compile of `Exact`'s works kernel, met after `stickslip precompile`)."""
+    views = []
+    for a in arrays:
+        v = a.view()
+        v.setflags(write=False)
+        views.append(v)
+    return tuple(views)

@@ -25,7 +25,7 @@ from . import _exact_rows as ER
 from . import _numerical as NU
 from ._closed_data import H_RHO, JMAX
 from ._inputs import input_scales
-from ._warm import once
+from ._warm import once, readonly
 from .contracts import EXACT_COUNTERS, EXACT_DIAG, ClosedInput, ExactModel
 
 #: the address space the per-mode caches may reserve (level 1: every mode's rows; level 2:
@@ -92,10 +92,10 @@ def solve(system, excitation, treatment, s) -> RunOutput:
     counters.update(zip(EXACT_DIAG, (float(d) for d in run.diag)))
 
     def works():  # on first access of Result.work (exact integrals over every row interval)
+        rows_in = readonly(run.ts, run.ys, run.modes)  # one signature (`_warm.readonly`)
         if em.vd:  # nonlinear slip modes: the trapezoid over the rows
-            return ER.row_works(em, ki, run.ts, run.ys, run.modes, slots)
-        return ER.exact_works(em, ki, ci, run.ts, run.ys, run.modes, s.t1 - s.t0, slots,
-                              *ER.gauss_rules())
+            return ER.row_works(em, ki, *rows_in, slots)
+        return ER.exact_works(em, ki, ci, *rows_in, s.t1 - s.t0, slots, *ER.gauss_rules())
 
     settings = {"propagation": prop if prop == "numerical" else "expm", "dt_out": tr.dt_out,
                 "record": s.record, "counters": counters}

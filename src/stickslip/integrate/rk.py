@@ -19,7 +19,7 @@ from ..errors import ModelError
 from ..treatments import DahlModel, Karnopp, LuGreModel, Regularized
 from . import _rk
 from ._inputs import input_scales
-from ._warm import once
+from ._warm import once, readonly
 from .tableau import TABLEAUS
 
 #: treatment class -> (solver, treatment code): the compiled specializations of the solver
@@ -134,7 +134,7 @@ def solve(system, excitation, treatment, s) -> RunOutput:
         t=ts, y=ys, a=rows.acc, u=rows.u, du=rows.du, vrel=rows.vrel, Ff=rows.Ff,
         mode=_modes(treatment, rows.vrel, rows.Ff,
                     system.kinetic_force(ys[:, :2 * system.n_dof], rows.u, rows.du)), h=hs,
-        work=lambda: _rk.work_integrals(km, exc, tcode, tpar, A, B, C, ts, ys, hs),
+        work=lambda: _rk.work_integrals(km, exc, tcode, tpar, A, B, C, *readonly(ts, ys, hs)),
         n_steps=run.n_steps, n_rejected=run.n_rejected, nfev=run.nfev, wall_time_s=wall,
         status=run.status, integrator=s.integrator, t_stop=float(ts[-1]),
         settings={"rtol": s.rtol, "atol": atol.tolist(), "record": s.record, "max_step": h_max},

@@ -1,0 +1,130 @@
+"""Compile every kernel into numba's on-disk cache up front, on several cores at once.
+
+The first `simulate` of each treatment compiles its kernels (numba, ``cache=True``): about
+three minutes for `Exact` and half a minute for each Runge-Kutta treatment, once per install
+and per change of the kernels' sources. `precompile` pays all of it at once, the kernel
+families in parallel processes (each a small run of the public `simulate`, so the cached
+signatures are exactly the ones a run uses): after it, every treatment starts in about a second.
+Run it after installing -- in a container build, before starting Dask workers, before a test
+run (the test suite does, when the cache is cold) -- with ``stickslip precompile``.
+
+A stamp beside the cache (the kernels' sources hash, Python and numba versions) records a
+complete precompile; a second call returns at once unless the sources changed or ``force``.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import time
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from multiprocessing import get_context
+
+from . import _cache
+
+STAMP = "stickslip-precompiled"
+
+
+def _exact() -> None:
+    """`Exact`: the closed-form event loop on a sine and on a spline, the DOP853 propagator,
+    rows and works. One family: the two propagators share the event loop and most of what it
+    calls (apart, they compiled it twice over, in parallel: no faster)."""
+    import numpy as np
+
+    from . import Exact, Harmonic, SampledTrack, seed_2dof, simulate
+
+    s = seed_2dof()
+    simulate(s, Harmonic(0.02, 5.0), Exact(), t_span=0.2).work
+    ts = np.arange(0.0, 0.21, 1e-2)
+    simulate(s, SampledTrack(ts, 0.02 * np.sin(5.0 * ts)), Exact(), t_span=0.2).work
+    simulate(s, Harmonic(0.02, 5.0), Exact("numerical"), t_span=0.2).work
+
+
+def _rk(name: str) -> Callable[[], None]:
+    def run() -> None:
+        from . import Harmonic, Karnopp, LuGreModel, Regularized, seed_2dof, simulate
+        from .model.vehicles import y25_wagon
+
+        if name == "loaded":  # the general specializations: load-dependent friction
+            for tr in (Karnopp(), Regularized()):
+                simulate(y25_wagon(), Harmonic(0.01, 5.0), tr, t_span=0.05).work
+            return
+        # (Dahl shares LuGre's kernel)
+        tr = {"karnopp": Karnopp(), "tanh": Regularized(), "lugre": LuGreModel()}[name]
+        simulate(seed_2dof(), Harmonic(0.02, 5.0), tr, t_span=0.2).work
+    return run
+
+
+#: the kernel families, dearest first (fresh-cache compile times, one at a time on a 2-core
+#: machine: ~250 s, then ~55 s for the first RK family -- with the rows and works kernels all
+#: RK treatments share -- and 25-55 s for each other; two at a time each takes ~1.2x longer)
+TASKS: dict[str, Callable[[], None]] = {
+    "exact": _exact,
+    "karnopp": _rk("karnopp"),
+    "loaded": _rk("loaded"),
+    "tanh": _rk("tanh"),
+    "lugre": _rk("lugre"),
+}
+
+
+def _run(name: str) -> float:
+    tic = time.perf_counter()
+    TASKS[name]()
+    return time.perf_counter() - tic
+
+
+def _stamp_path() -> str:
+    package_dir = os.path.dirname(os.path.abspath(__file__))
+    return os.path.join(_cache.kernel_cache_path(package_dir), STAMP)
+
+
+def _fingerprint() -> str:
+    import numba
+
+    here = os.path.join(os.path.dirname(os.path.abspath(__file__)), "integrate")
+    return (f"{_cache.sources_hash(here)} python {platform.python_version()} "
+            f"numba {numba.__version__}")
+
+
+def is_precompiled() -> bool:
+    """Whether a complete `precompile` ran for these sources, Python and numba."""
+    try:
+        with open(_stamp_path()) as fh:
+            return fh.read().strip() == _fingerprint()
+    except OSError:
+        return False
+
+
+def precompile(jobs: int | None = None, force: bool = False,
+               progress: Callable[[str], None] | None = None) -> dict[str, float]:
+    """Compile every kernel family into the cache, ``jobs`` processes at once (default: the
+    machine's cores); returns ``{family: seconds}`` (empty when already done, see the module
+    docstring). ``progress`` gets one line per family as it finishes."""
+    if jobs is not None and (not isinstance(jobs, int) or isinstance(jobs, bool) or jobs < 1):
+        raise ValueError(f"jobs must be a positive integer, got {jobs!r}")
+    if not force and is_precompiled():
+        return {}
+    jobs = jobs or os.cpu_count() or 1
+    say = progress or (lambda line: None)
+    done: dict[str, float] = {}
+    tic = time.perf_counter()
+    # fresh interpreters: numba compiles in each, and they share only the cache on disk
+    with ProcessPoolExecutor(max_workers=min(jobs, len(TASKS)),
+                             mp_context=get_context("spawn")) as pool:
+        futures = {pool.submit(_run, name): name for name in TASKS}
+        for f in as_completed(futures):
+            name = futures[f]
+            done[name] = f.result()
+            say(f"compiled {name} in {done[name]:.0f} s "
+                f"({len(done)}/{len(TASKS)}, {time.perf_counter() - tic:.0f} s elapsed)")
+    path = _stamp_path()
+    try:
+        tmp = f"{path}.{os.getpid()}.part"
+        with open(tmp, "w") as fh:
+            fh.write(_fingerprint() + "\n")
+        os.replace(tmp, path)
+    except OSError:  # an unwritable cache: numba has reported it; nothing to record
+        pass
+    return done
+

@@ -23,8 +23,9 @@ def seed_input():
 
 def pytest_collection_finish(session):
     """A broad run on a cold kernel cache compiles every kernel family first, in parallel
-    processes (`stickslip.precompile`: ~5 of the suite's ~12 minutes of compiling saved on 2
-    cores); a run of a few tests compiles only what those use, as they run."""
+    processes (`stickslip.precompile`; on a 2-core clean clone 326 s of the suite's 634 s, the
+    Exact family's ~250 s alone beside all the others); a run of a few tests compiles only what
+    those use, as they run."""
     if len(session.items) < 100 or hasattr(session.config, "workerinput"):
         return
     from stickslip.precompile import is_precompiled, precompile

@@ -21,70 +21,59 @@ from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from multiprocessing import get_context
 
-from . import _cache
+import numpy as np
+
+from . import (
+    Exact, Harmonic, Karnopp, LuGreModel, Regularized, SampledTrack, _cache, seed_2dof, simulate,
+)
+from .io import atomic_write
+from .model.vehicles import y25_wagon
 
 STAMP = "stickslip-precompiled"
+_PACKAGE = os.path.dirname(os.path.abspath(__file__))
 
 
-def _exact() -> None:
-    """`Exact`: the closed-form event loop on a sine and on a spline, the DOP853 propagator,
-    rows and works. One family: the two propagators share the event loop and most of what it
-    calls (apart, they compiled it twice over, in parallel: no faster)."""
-    import numpy as np
-
-    from . import Exact, Harmonic, SampledTrack, seed_2dof, simulate
-
-    s = seed_2dof()
-    simulate(s, Harmonic(0.02, 5.0), Exact(), t_span=0.2).work
+def _spline() -> SampledTrack:
     ts = np.arange(0.0, 0.21, 1e-2)
-    simulate(s, SampledTrack(ts, 0.02 * np.sin(5.0 * ts)), Exact(), t_span=0.2).work
-    simulate(s, Harmonic(0.02, 5.0), Exact("numerical"), t_span=0.2).work
+    return SampledTrack(ts, 0.02 * np.sin(5.0 * ts))
 
 
-def _rk(name: str) -> Callable[[], None]:
-    def run() -> None:
-        from . import Harmonic, Karnopp, LuGreModel, Regularized, seed_2dof, simulate
-        from .model.vehicles import y25_wagon
-
-        if name == "loaded":  # the general specializations: load-dependent friction
-            for tr in (Karnopp(), Regularized()):
-                simulate(y25_wagon(), Harmonic(0.01, 5.0), tr, t_span=0.05).work
-            return
-        # (Dahl shares LuGre's kernel)
-        tr = {"karnopp": Karnopp(), "tanh": Regularized(), "lugre": LuGreModel()}[name]
-        simulate(seed_2dof(), Harmonic(0.02, 5.0), tr, t_span=0.2).work
-    return run
-
-
-#: the kernel families, dearest first (fresh-cache compile times, one at a time on a 2-core
-#: machine: ~250 s, then ~55 s for the first RK family -- with the rows and works kernels all
-#: RK treatments share -- and 25-55 s for each other; two at a time each takes ~1.2x longer)
-TASKS: dict[str, Callable[[], None]] = {
-    "exact": _exact,
-    "karnopp": _rk("karnopp"),
-    "loaded": _rk("loaded"),
-    "tanh": _rk("tanh"),
-    "lugre": _rk("lugre"),
+_SINE = Harmonic(0.02, 5.0)
+#: the kernel families, dearest first, each as the (system, excitation, treatment) runs that
+#: compile it (fresh-cache compile times, one at a time on a 2-core machine: ~250 s, then ~55 s
+#: for the first RK family -- with the rows and works kernels all RK treatments share -- and
+#: 25-55 s for each other; two at a time each takes ~1.2x longer). Exact's two propagators are
+#: one family: they share the event loop and most of what it calls (apart, they compiled it
+#: twice over, in parallel: no faster). Dahl shares LuGre's kernel; Y25's load-dependent
+#: friction runs the general RK specializations
+TASKS: dict[str, Callable[[], list]] = {
+    "exact": lambda: [(seed_2dof(), _SINE, Exact()), (seed_2dof(), _spline(), Exact()),
+                      (seed_2dof(), _SINE, Exact("numerical"))],
+    "karnopp": lambda: [(seed_2dof(), _SINE, Karnopp())],
+    "loaded": lambda: [(y25_wagon(), Harmonic(0.01, 5.0), tr) for tr in (Karnopp(),
+                                                                          Regularized())],
+    "tanh": lambda: [(seed_2dof(), _SINE, Regularized())],
+    "lugre": lambda: [(seed_2dof(), _SINE, LuGreModel())],
 }
 
 
 def _run(name: str) -> float:
+    """Run family ``name``'s cases, rows and works included (in a worker process)."""
     tic = time.perf_counter()
-    TASKS[name]()
+    for system, excitation, treatment in TASKS[name]():
+        simulate(system, excitation, treatment, t_span=0.2).work
     return time.perf_counter() - tic
 
 
 def _stamp_path() -> str:
-    package_dir = os.path.dirname(os.path.abspath(__file__))
-    return os.path.join(_cache.kernel_cache_path(package_dir), STAMP)
+    return os.path.join(_cache.kernel_cache_path(_PACKAGE), STAMP)
 
 
 def _fingerprint() -> str:
     import numba
 
-    here = os.path.join(os.path.dirname(os.path.abspath(__file__)), "integrate")
-    return (f"{_cache.sources_hash(here)} python {platform.python_version()} "
-            f"numba {numba.__version__}")
+    return (f"{_cache.sources_hash(os.path.join(_PACKAGE, 'integrate'))} "
+            f"python {platform.python_version()} numba {numba.__version__}")
 
 
 def is_precompiled() -> bool:
@@ -118,12 +107,9 @@ def precompile(jobs: int | None = None, force: bool = False,
             done[name] = f.result()
             say(f"compiled {name} in {done[name]:.0f} s "
                 f"({len(done)}/{len(TASKS)}, {time.perf_counter() - tic:.0f} s elapsed)")
-    path = _stamp_path()
     try:
-        tmp = f"{path}.{os.getpid()}.part"
-        with open(tmp, "w") as fh:
+        with atomic_write(_stamp_path()) as tmp, open(tmp, "w") as fh:
             fh.write(_fingerprint() + "\n")
-        os.replace(tmp, path)
     except OSError:  # an unwritable cache: numba has reported it; nothing to record
         pass
     return done

@@ -288,7 +288,9 @@ def _rk_solve(km, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
     (``select_initial_step``, Hairer-Norsett-Wanner II.4), same factor rules (SAFETY 0.9,
     MIN_FACTOR 0.2, MAX_FACTOR 10, no growth right after a rejection), same minimum step
     (``10 * spacing(t)``). ``first_step <= 0`` selects the initial step automatically.
-    ``atol`` holds one absolute tolerance per state component (``y0.size``).
+    ``atol`` holds one absolute tolerance per state component (``y0.size``). ``A`` and ``C``
+    have one more row and node than ``B`` has weights: the new state as the last stage
+    (``A[ns] = B``, ``C[ns] = 1``).
 
     Returns an `RKRun`: accepted times (N,), states (N, 2n), counters and a status code
     (``stickslip.codes``). The step sizes are not stored:
@@ -366,25 +368,17 @@ def _rk_solve(km, exc, tcode, tpar, A, B, C, E, error_order, t0, t1, y0,
                 t_new = t1
             h = t_new - t
             h_abs = abs(h)
-            # one RK step (scipy.integrate._ivp.rk.rk_step); stage ns is the new state (FSAL),
-            # left in ynew: one call of rhs, so one inlined copy
+            # one RK step (scipy.integrate._ivp.rk.rk_step). The tableau is extended by the new
+            # state as stage ns (row ``A[ns] = B``, ``C[ns] = 1``: FSAL), so one call of rhs --
+            # one inlined copy -- serves every stage; ynew holds the stage, at the end the step
             for s in range(1, ns + 1):
-                if s < ns:
-                    for i in range(ny):
-                        acc = 0.0
-                        for j in range(s):
-                            acc += A[s, j] * Kst[j, i]
-                        ynew[i] = y[i] + h * acc
-                    ts_ = t + C[s] * h
-                else:
-                    for i in range(ny):
-                        acc = 0.0
-                        for j in range(ns):
-                            acc += B[j] * Kst[j, i]
-                        ynew[i] = y[i] + h * acc
-                    ts_ = t + h
-                rhs(ts_, ynew, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, sl, eom, eOm, eknots, ecoef,
-                    edelays, tcode, tpar, z, rv, F, fb, ib, Gw, Kst, s)
+                for i in range(ny):
+                    acc = 0.0
+                    for j in range(s):
+                        acc += A[s, j] * Kst[j, i]
+                    ynew[i] = y[i] + h * acc
+                rhs(t + C[s] * h, ynew, n, m, r, L, Wm, G, fs, fk, Nr, n0, ld, sl, eom, eOm, eknots,
+                    ecoef, edelays, tcode, tpar, z, rv, F, fb, ib, Gw, Kst, s)
             nfev += ns
             for i in range(ny):
                 acc = 0.0

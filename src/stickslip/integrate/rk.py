@@ -113,7 +113,11 @@ def solve(system, excitation, treatment, s) -> RunOutput:
     y0, atol = _internal_state(system, treatment, s)
     exc = kernel_input(excitation, system.input_delays)
     tpar = _parameters(treatment, system, exc, s.t1 - s.t0)
-    A, B, C, E = (np.array(x) for x in (tab.a, tab.b, tab.c, tab.e))
+    # the tableau extended by the new state as stage n_stages (row B, node 1: FSAL), the form
+    # `_rk._rk_solve`'s stage loop takes
+    A = np.vstack([tab.a, tab.b])
+    B, E = np.array(tab.b), np.array(tab.e)
+    C = np.append(tab.c, 1.0)
     # one compiled signature for every structure: sizes are run-time values (a kernel
     # specialized per shape ran 11 % faster on the seed's tanh case but compiled for 15-30 s
     # for every new shape)

@@ -8,6 +8,10 @@ from . import _cache
 
 _cache.configure()  # before numba is imported: a read-only install needs a writable cache
 
+from . import _inline_copies  # noqa: E402
+
+_inline_copies.install()  # before any kernel compiles: numba inlines them faster
+
 from .errors import ModelError, SolverError  # noqa: E402
 from .excitation import Harmonic, HarmonicSum, SampledTrack
 from .model import (

@@ -21,18 +21,29 @@ def seed_input():
     return Harmonic(0.02, 5.0)
 
 
-def pytest_collection_finish(session):
+def _precompile_if_cold(config, n_items):
     """A broad run on a cold kernel cache compiles every kernel family first, in parallel
-    processes (`stickslip.precompile`; on a 2-core clean clone 326 s of the suite's 634 s, the
-    Exact family's ~250 s alone beside all the others); a run of a few tests compiles only what
-    those use, as they run."""
-    if len(session.items) < 100 or hasattr(session.config, "workerinput"):
+    processes (`stickslip.precompile`); a run of a few tests compiles only what those use, as
+    they run."""
+    if n_items < 100:
         return
     from stickslip.precompile import is_precompiled, precompile
 
     if is_precompiled():
         return
-    tr = session.config.pluginmanager.get_plugin("terminalreporter")
+    tr = config.pluginmanager.get_plugin("terminalreporter")
     say = tr.write_line if tr is not None else (lambda line: None)
     say("stickslip: the kernel cache is cold: compiling every kernel family in parallel first")
     precompile(progress=lambda line: say(f"stickslip: {line}"))
+
+
+def pytest_collection_finish(session):
+    # under pytest-xdist (the default, see pyproject.toml) the controller decides, below,
+    # before it hands out the first test: its own collection is empty, its workers' are theirs
+    if not hasattr(session.config, "workerinput"):
+        _precompile_if_cold(session.config, len(session.items))
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_xdist_node_collection_finished(node, ids):
+    _precompile_if_cold(node.config, len(ids))

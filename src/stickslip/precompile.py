@@ -39,29 +39,31 @@ def _spline() -> SampledTrack:
 
 
 _SINE = Harmonic(0.02, 5.0)
-#: the kernel families, dearest first, each as the (system, excitation, treatment) runs that
-#: compile it (fresh-cache compile times, one at a time on a 2-core machine: ~250 s, then ~55 s
-#: for the first RK family -- with the rows and works kernels all RK treatments share -- and
-#: 25-55 s for each other; two at a time each takes ~1.2x longer). Exact's two propagators are
-#: one family: they share the event loop and most of what it calls (apart, they compiled it
-#: twice over, in parallel: no faster). Dahl shares LuGre's kernel; Y25's load-dependent
-#: friction runs the general RK specializations
+#: the kernel families, dearest first, each as the (system, excitation, treatment, works) runs
+#: that compile it (``works``: its work integrals too, `Result.work`). Exact's two propagators
+#: compile apart, in parallel (its event loop compiles only the propagator it is given,
+#: `_exact_loop._advance`); the rows kernel both need compiles in each, the works kernel (the
+#: same for both) in the closed-form family only. Dahl shares LuGre's kernel; Y25's
+#: load-dependent friction runs the general RK specializations
 TASKS: dict[str, Callable[[], list]] = {
-    "exact": lambda: [(seed_2dof(), _SINE, Exact()), (seed_2dof(), _spline(), Exact()),
-                      (seed_2dof(), _SINE, Exact("numerical"))],
-    "karnopp": lambda: [(seed_2dof(), _SINE, Karnopp())],
-    "loaded": lambda: [(y25_wagon(), Harmonic(0.01, 5.0), tr) for tr in (Karnopp(),
-                                                                          Regularized())],
-    "tanh": lambda: [(seed_2dof(), _SINE, Regularized())],
-    "lugre": lambda: [(seed_2dof(), _SINE, LuGreModel())],
+    "exact": lambda: [(seed_2dof(), _SINE, Exact(), True),
+                      (seed_2dof(), _spline(), Exact(), True)],
+    "exact-numerical": lambda: [(seed_2dof(), _SINE, Exact("numerical"), False)],
+    "karnopp": lambda: [(seed_2dof(), _SINE, Karnopp(), True)],
+    "loaded": lambda: [(y25_wagon(), Harmonic(0.01, 5.0), tr, True)
+                       for tr in (Karnopp(), Regularized())],
+    "tanh": lambda: [(seed_2dof(), _SINE, Regularized(), True)],
+    "lugre": lambda: [(seed_2dof(), _SINE, LuGreModel(), True)],
 }
 
 
 def _run(name: str) -> float:
-    """Run family ``name``'s cases, rows and works included (in a worker process)."""
+    """Run family ``name``'s cases (in a worker process)."""
     tic = time.perf_counter()
-    for system, excitation, treatment in TASKS[name]():
-        simulate(system, excitation, treatment, t_span=0.2).work
+    for system, excitation, treatment, works in TASKS[name]():
+        result = simulate(system, excitation, treatment, t_span=0.2)
+        if works:
+            result.work
     return time.perf_counter() - tic
 
 

@@ -577,3 +577,27 @@ def test_seed_does_not_chatter(seed_exact):
     t = seed_exact.events["t"]
     assert np.all(np.diff(np.unique(t)) > 1e-6)
     assert seed_exact.stats.events_by_kind["stick"] <= seed_exact.events.size
+
+
+def test_each_propagator_compiles_alone():
+    # the event loop's propagator is picked by the type of `tab` when the loop compiles (None:
+    # the closed form, `solve_closed`; a tableau: DOP853, `solve_numerical`), so neither
+    # entry point types the other's propagator or mode data
+    import inspect
+
+    from numba import types
+
+    from stickslip.integrate import _exact_loop as EL
+
+    def pick(typer, tab):
+        names = inspect.signature(typer).parameters
+        return typer(**{k: (tab if k == "tab" else types.float64) for k in names})
+
+    tableau = types.UniTuple(types.float64[:], 2)
+    assert pick(EL._advance_for, types.none).__name__ == "closed"
+    assert pick(EL._advance_for, tableau).__name__ == "numerical"
+    for typer in (EL._mode_data_for, EL._mode_propagators_for):
+        closed, numerical = pick(typer, types.none), pick(typer, tableau)
+        assert closed is not numerical
+        assert numerical(*[None] * len(inspect.signature(numerical).parameters)) is None
+    assert pick(EL._numerical_work_for, types.none)(1, 1, None, 1) is None

@@ -8,8 +8,13 @@ and reports the state there and which functions fire. The loop then decides the 
 jointly (`_modes.select_modes`), records the switches, projects the state onto the new stick
 constraints and restarts the propagator. It allocates nothing (no reference counting); what
 allocates -- the start, growing the output, building a mode -- is ``_solve``'s, which calls it
-until it is done. ``kind`` is a compile-time constant of the two entry points `solve_closed`
-and `solve_numerical`.
+until it is done.
+
+The propagator is chosen when the loop compiles, by the type of ``tab``: None in
+`solve_closed`, DOP853's tableau in `solve_numerical` (`_advance` and the other overloads
+below). Each entry point compiles only its own propagator and its mode data: the closed form
+never compiles DOP853 nor DOP853 the closed-form data, and the two compile in parallel
+(`stickslip.precompile`).
 """
 
 from __future__ import annotations
@@ -18,7 +23,8 @@ import math
 from collections import namedtuple
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.extending import overload
 
 from ..codes import (
     BOX_FAILED, CHATTERING, EVENT_LIFT, EVENT_SLIP, EVENT_STICK, MAX_EVENTS, SUCCESS,
@@ -33,9 +39,6 @@ from ._modes import (
     new_mode_cache, project, reset_mode_cache, select_modes,
 )
 from .contracts import ExactRun
-
-CLOSED = 0
-NUMERICAL = 1
 
 #: the per-mode caches of a run (`_modes.ModeCache`, `_closed_data.ClosedCache`), kept by the
 #: driver between runs of one shape and emptied at each run's start (`exact.workspace`)
@@ -88,16 +91,85 @@ def _put_row(ts, ys, ms, isev, row, t, y, mode, n2, m, ev):
 @njit(cache=True)
 def solve_closed(em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells, max_chatter,
                  chatter_window, ws):
-    return _solve(CLOSED, em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells,
-                  max_chatter, chatter_window, ws, 0.0, np.zeros(2 * em.n), 0.0,
-                  NU.empty_tableau())  # (the numerical propagator's settings: not used)
+    return _solve(em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells, max_chatter,
+                  chatter_window, ws, 0.0, np.zeros(2 * em.n), 0.0, None)
 
 
 @njit(cache=True)
 def solve_numerical(em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells,
                     max_chatter, chatter_window, ws, rtol, atol, hmax, tab):
-    return _solve(NUMERICAL, em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells,
-                  max_chatter, chatter_window, ws, rtol, atol, hmax, tab)
+    return _solve(em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells, max_chatter,
+                  chatter_window, ws, rtol, atol, hmax, tab)
+
+
+# ---- the propagator's parts, chosen by the type of ``tab`` when the loop compiles ---------
+
+def _advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slot, ne, mc,
+             cc, cw, nw, rtol, atol, hmax, tab, z, za, kz, fire, torn, ts, ys, ms, isev, nrow,
+             kg, counters, resume):
+    """Advance from ``(t, y, mode)`` to the first event (or the end), writing the rows on the
+    way: in closed form (``tab`` None, `_closed.advance`) or by DOP853 (`_numerical.advance`).
+    Returns ``(status, t, nrow, kg, have_event)``."""
+
+
+# (not inlined: its call has more than 30 arguments, which Python passes as *args, and numba
+# inlines no overload called so; compiled without reference counting like its caller)
+@overload(_advance, jit_options={"_nrt": False})
+def _advance_for(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slot, ne,
+                 mc, cc, cw, nw, rtol, atol, hmax, tab, z, za, kz, fire, torn, ts, ys, ms,
+                 isev, nrow, kg, counters, resume):
+    if isinstance(tab, types.NoneType):
+        def closed(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slot, ne,
+                   mc, cc, cw, nw, rtol, atol, hmax, tab, z, za, kz, fire, torn, ts, ys, ms,
+                   isev, nrow, kg, counters, resume):
+            return CL.advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode,
+                              slot, ne, mc.einfo, cc, cw, za, kz, fire, torn, ts, ys, ms, isev,
+                              nrow, kg, counters, resume)
+        return closed
+
+    def numerical(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slot, ne,
+                  mc, cc, cw, nw, rtol, atol, hmax, tab, z, za, kz, fire, torn, ts, ys, ms,
+                  isev, nrow, kg, counters, resume):
+        return NU.advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode,
+                          slot, ne, mc, rtol, atol, hmax, tab, nw, z, za, kz, fire, torn, ts,
+                          ys, ms, isev, nrow, kg, counters)
+    return numerical
+
+
+def _mode_data(tab, slot, em, ci, mc, cc, span):
+    """A new mode's closed-form data (`_closed_data.mode_closed`; none for DOP853)."""
+
+
+@overload(_mode_data, inline="always")
+def _mode_data_for(tab, slot, em, ci, mc, cc, span):
+    if isinstance(tab, types.NoneType):
+        return lambda tab, slot, em, ci, mc, cc, span: CD.mode_closed(slot, em, ci, mc, cc, span)
+    return lambda tab, slot, em, ci, mc, cc, span: None
+
+
+def _mode_propagators(tab, slot, nx, n2, N, dt_out, om, cc):
+    """A mode's cached row propagators (`_closed_data.mode_level2`; none for DOP853)."""
+
+
+@overload(_mode_propagators, inline="always")
+def _mode_propagators_for(tab, slot, nx, n2, N, dt_out, om, cc):
+    if isinstance(tab, types.NoneType):
+        def closed(tab, slot, nx, n2, N, dt_out, om, cc):
+            l2 = cc.l2of[slot]
+            CD.mode_level2(slot, l2, nx, n2, N, dt_out, cc.J2[l2], cc.hc2[l2], om, cc)
+        return closed
+    return lambda tab, slot, nx, n2, N, dt_out, om, cc: None
+
+
+def _numerical_work(n2, ne, tab, r):
+    """DOP853's workspace (`_numerical.new_workspace`; None for the closed form)."""
+
+
+@overload(_numerical_work, inline="always")
+def _numerical_work_for(n2, ne, tab, r):
+    if isinstance(tab, types.NoneType):
+        return lambda n2, ne, tab, r: None
+    return lambda n2, ne, tab, r: NU.new_workspace(n2, NU.stages(tab), ne, tab, r)
 
 
 EPS = 2.220446049250313e-16
@@ -185,7 +257,7 @@ def _known_roots(em, mc, slot, mode, mode_prev, fired, z, kz, t, tz):
 
 @njit(cache=True, _nrt=False)
 def _events(em, ki, ci, t0, t1, dt_out, record, max_events, max_cells, max_chatter,
-            chatter_window, mc, cc, cw, nw, rtol, atol, hmax, tab, closed, nint, ts, ys, ms,
+            chatter_window, mc, cc, cw, nw, rtol, atol, hmax, tab, nint, ts, ys, ms,
             isev, ev_t, ev_j, ev_k, counters, diag, z, y, za, kz, tz, fire, torn, fb, ib, Gw,
             Fw, aw, gw, mode, mode_new, mode_prev, fired, si, sf):
     """The event loop: advance to the next event, decide the modes there jointly, commit,
@@ -197,6 +269,7 @@ def _events(em, ki, ci, t0, t1, dt_out, record, max_events, max_cells, max_chatt
     arrays out of their tuples cost two atomic operations each (11 % of the seed's solve)."""
     m = em.m
     n2 = 2 * em.n
+    closed = tab is None
     nev, einfo, Acc, Gi = mc.nev, mc.einfo, mc.Acc, mc.Gi
     status = si[I_STATUS]
     slot = si[I_SLOT]
@@ -225,15 +298,10 @@ def _events(em, ki, ci, t0, t1, dt_out, record, max_events, max_cells, max_chatt
             break
         # ---- advance to the next event (or the end) ----------------------------------------
         ne = nev[slot]
-        if closed:
-            res = CL.advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode,
-                             slot, ne, einfo, cc, cw, za, kz, fire, torn, ts, ys, ms, isev,
-                             nrow, kg, counters, resume)
-        else:
-            res = NU.advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode,
-                             slot, ne, mc, rtol, atol, hmax, tab, nw, z, za, kz, fire, torn, ts,
-                             ys, ms, isev, nrow, kg, counters)
-        st, t, nrow, kg, have_event = res
+        st, t, nrow, kg, have_event = _advance(
+            em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slot, ne, mc, cc,
+            cw, nw, rtol, atol, hmax, tab, z, za, kz, fire, torn, ts, ys, ms, isev, nrow, kg,
+            counters, resume)
         resume = closed and st == CL.LEVEL2
         if resume:  # the mode's cached propagators: built by the caller, then resumed
             grow = LEVEL2
@@ -325,7 +393,7 @@ def _events(em, ki, ci, t0, t1, dt_out, record, max_events, max_cells, max_chatt
 
 
 @njit(cache=True, inline="always")
-def _solve(kind, em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells, max_chatter,
+def _solve(em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells, max_chatter,
            chatter_window, ws, rtol, atol, hmax, tab):
     n = em.n
     m = em.m
@@ -341,11 +409,10 @@ def _solve(kind, em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells, 
     reset_mode_cache(mc)
     CD.reset_closed_cache(cc)
     nev, einfo, Gi = mc.nev, mc.einfo, mc.Gi
-    closed = kind == CLOSED
     cw = CL.new_closed_work(nx, N, ne_max, ci.R)
     if record:
         CL.row_turns(cw, ci.om, dt_out)
-    nw = NU.new_workspace(n2, NU.stages(tab), ne_max, tab, em.r)
+    nw = _numerical_work(n2, ne_max, tab, em.r)
     # ---- output ---------------------------------------------------------------------------
     nint = max(1, int(math.ceil(span / dt_out - 1e-9))) if record else 1
     # room for 256 events' two rows each before the first growth (a growth copies every row:
@@ -396,8 +463,7 @@ def _solve(kind, em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells, 
     build_mode(mode, em, slot, mc)
     counters[C_BUILDS] += 1
     counters[C_MISSES] += 1
-    if closed:
-        CD.mode_closed(slot, em, ci, mc, cc, span)
+    _mode_data(tab, slot, em, ci, mc, cc, span)
     diag[0] = max(diag[0], project(z, slot, mode, em, Gi, gw))
     for i in range(n2):
         y[i] = z[i]
@@ -413,7 +479,7 @@ def _solve(kind, em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells, 
     sf = np.array([t, -np.inf])
     while True:
         grow = _events(em, ki, ci, t0, t1, dt_out, record, max_events, max_cells, max_chatter,
-                       chatter_window, mc, cc, cw, nw, rtol, atol, hmax, tab, closed, nint,
+                       chatter_window, mc, cc, cw, nw, rtol, atol, hmax, tab, nint,
                        ts, ys, ms, isev, ev_t, ev_j, ev_k, counters, diag, z, y, za, kz, tz,
                        fire, torn, fb, ib, Gw, Fw, aw, gw, mode, mode_new, mode_prev, fired,
                        si, sf)
@@ -428,12 +494,9 @@ def _solve(kind, em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells, 
             slot = si[I_SLOT]
             build_mode(mode, em, slot, mc)
             counters[C_BUILDS] += 1
-            if closed:
-                CD.mode_closed(slot, em, ci, mc, cc, span)
+            _mode_data(tab, slot, em, ci, mc, cc, span)
         elif grow == LEVEL2:
-            slot = si[I_SLOT]
-            l2 = cc.l2of[slot]
-            CD.mode_level2(slot, l2, nx, n2, N, dt_out, cc.J2[l2], cc.hc2[l2], ci.om, cc)
+            _mode_propagators(tab, si[I_SLOT], nx, n2, N, dt_out, ci.om, cc)
             counters[C_PROP] += 1
         else:
             break

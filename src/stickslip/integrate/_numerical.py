@@ -47,12 +47,6 @@ def dop853_tableau() -> Tableau:
 
 
 @njit(cache=True)
-def empty_tableau():
-    z1 = np.zeros(1)
-    return Tableau(np.zeros((1, 1)), z1, z1, z1, z1, np.zeros((1, 1)))
-
-
-@njit(cache=True)
 def stages(tab):
     return tab.B.size
 

@@ -713,7 +713,7 @@ def fit(loops, law, hidden, holdout, displacement, fixed, free, out) -> None:
 @click.option("--force", is_flag=True,
               help="Compile again even if a complete precompile of these sources is recorded.")
 def precompile(jobs, force) -> None:
-    """Compile every kernel into numba's cache now, in parallel (~5.5 min on 2 cores), so that
+    """Compile every kernel into numba's cache now, in parallel (~4 min on 2 cores), so that
     every treatment's first run starts in about a second.
 
     Example: stickslip precompile --jobs 4

@@ -1,8 +1,8 @@
 """Compile every kernel into numba's on-disk cache up front, on several cores at once.
 
 The first `simulate` of each treatment compiles its kernels (numba, ``cache=True``): about
-four minutes for `Exact` and half a minute to a minute for each Runge-Kutta treatment, once per install
-and per change of the kernels' sources. `precompile` pays all of it at once, the kernel
+three minutes for `Exact` (two for ``Exact("numerical")``) and half a minute to a minute for
+each Runge-Kutta treatment, once per install and per change of the kernels' sources. `precompile` pays all of it at once, the kernel
 families in parallel processes (each a small run of the public `simulate`, so the cached
 signatures are exactly the ones a run uses): after it, every treatment starts in about a second.
 Run it after installing -- in a container build, before starting Dask workers, before a test

@@ -106,3 +106,34 @@ def test_precompile_records_a_complete_run_and_checks_its_arguments(tmp_path, mo
     with open(path, "w") as fh:
         fh.write("0" * 64 + " python 3.11.0 numba 0.0\n")  # other sources
     assert not P.is_precompiled()
+
+
+SAVER = """
+import sys, time
+import stickslip  # locks numba's cache saves
+from numba.core import caching
+f = caching.IndexDataCacheFile(sys.argv[1], "kernel", "stamp")
+while time.time() < float(sys.argv[3]):  # both processes start saving at the same instant
+    pass
+for i in range(250):
+    f.save((sys.argv[2], i), (sys.argv[2], i, b"x" * 2000))
+"""
+
+
+def test_two_processes_saving_signatures_of_one_kernel_at_once_keep_every_one(tmp_path):
+    # numba's save reads the index, picks a data file, writes both, unlocked: without the
+    # lock (`stickslip._cache.lock_saves`), a run like this one with 300 keys per process
+    # got 311 of its 600 keys back right (the others lost, or pointing at another's data)
+    import time
+
+    from numba.core import caching
+
+    assert getattr(caching.IndexDataCacheFile.save, "_stickslip_locked", False)
+    start = str(time.time() + 5.0)
+    procs = [subprocess.Popen([sys.executable, "-c", SAVER, str(tmp_path), who, start])
+             for who in "ab"]
+    assert [p.wait(timeout=300) for p in procs] == [0, 0]
+    f = caching.IndexDataCacheFile(str(tmp_path), "kernel", "stamp")
+    loaded = [f.load((who, i)) for who in "ab" for i in range(250)]
+    assert all(d is not None and d[:2] == (who, i)
+               for d, (who, i) in zip(loaded, [(w, i) for w in "ab" for i in range(250)]))

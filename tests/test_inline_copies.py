@@ -56,6 +56,8 @@ def _run(tmp_path, copies):
     return out[0] == "True", float(out[1]), out[2]
 
 
+@pytest.mark.skipif(os.environ.get("STICKSLIP_INLINE_COPIES") == "0",
+                    reason="turned off by STICKSLIP_INLINE_COPIES=0")
 @pytest.mark.skipif(_inline_copies.COPY_LOOP not in inspect.getsource(icc.InlineWorker.inline_ir)
                     and not _inline_copies.installed(),
                     reason="this numba's inliner copies its blocks differently")
@@ -96,6 +98,9 @@ def test_one_copy_shares_one_scope_and_every_copy_is_fresh():
     again = [copies.deepcopy(b) for b in blocks]
     assert all(a is not b and a.body[0] is not b.body[0] for a, b in zip(first, again))
     assert again[0].scope is not first[0].scope
+    # so does a shallow copy of a block already copied (same scope, same statements)
+    shallow = copies.deepcopy(blocks[0].copy())
+    assert shallow.body[0] is not first[0].body[0] and shallow.body[0] is not again[0].body[0]
     # a copy of the copy (another scope) starts afresh too
     second = [copies.deepcopy(b) for b in first]
     assert second[0].scope is not first[0].scope
@@ -106,8 +111,15 @@ def test_one_copy_shares_one_scope_and_every_copy_is_fresh():
 
 
 def test_off_switch_and_foreign_code_leave_numba_alone(monkeypatch):
-    # already installed in this process: install() reports so whatever the environment says
-    assert _inline_copies.install({"STICKSLIP_INLINE_COPIES": "0"}) is _inline_copies.installed()
+    # numba's own inliner, as before the package's import: the switch keeps it, else installed
+    own = getattr(icc.InlineWorker.inline_ir, "__wrapped__", icc.InlineWorker.inline_ir)
+    monkeypatch.setattr(icc.InlineWorker, "inline_ir", own)
+    monkeypatch.setattr(icc, "copy", __import__("copy"))
+    assert _inline_copies.install({"STICKSLIP_INLINE_COPIES": "0"}) is False
+    assert not _inline_copies.installed() and icc.InlineWorker.inline_ir is own
+    assert _inline_copies.install({}) is True and _inline_copies.installed()
+    assert _inline_copies.install({}) is True  # once only
+    assert icc.InlineWorker.inline_ir.__wrapped__ is own
     # a numba whose inline_ir does not contain the copy loop is not touched
     monkeypatch.setattr(icc.InlineWorker, "inline_ir", lambda self, *a, **k: None)
     monkeypatch.setattr(icc, "copy", __import__("copy"))

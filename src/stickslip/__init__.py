@@ -11,6 +11,7 @@ _cache.configure()  # before numba is imported: a read-only install needs a writ
 from . import _inline_copies  # noqa: E402
 
 _inline_copies.install()  # before any kernel compiles: numba inlines them faster
+_cache.lock_saves()  # processes compiling at once keep every signature they cache
 
 from .errors import ModelError, SolverError  # noqa: E402
 from .excitation import Harmonic, HarmonicSum, SampledTrack

@@ -99,6 +99,45 @@ def drop_stale(package_dir: str, cache_root: str | None = None) -> int:
     return dropped
 
 
+def lock_saves() -> bool:
+    """Make numba's cache saves atomic across processes; whether they are.
+
+    numba saves a kernel's compiled signature by reading the kernel's index, choosing a data
+    file name, writing the index, then the data -- with no lock
+    (``numba.core.caching.IndexDataCacheFile.save``). Two processes saving two signatures of
+    one kernel at once (`stickslip.precompile`'s parallel families, sweep workers on a cold
+    cache) can lose one of them or point one signature at the other's code. Here each save
+    holds an exclusive lock on one file in its cache directory (``numba-saves.lock``), so that
+    the read, the choice and the writes are one step; loads need none (numba replaces each
+    file whole). Where there are no POSIX locks (Windows) or the lock file cannot be opened,
+    numba's own save runs."""
+    try:
+        import fcntl
+    except ImportError:
+        return False
+    from numba.core import caching
+
+    files = caching.IndexDataCacheFile
+    if getattr(files.save, "_stickslip_locked", False):
+        return True
+    original = files.save
+
+    def save(self, key, data):
+        try:
+            fh = open(os.path.join(self._cache_path, "numba-saves.lock"), "a")
+        except OSError:
+            return original(self, key, data)
+        with fh:
+            fcntl.flock(fh, fcntl.LOCK_EX)  # released when the file closes
+            return original(self, key, data)
+
+    save.__doc__ = original.__doc__
+    save.__wrapped__ = original
+    save._stickslip_locked = True
+    files.save = save
+    return True
+
+
 def configure() -> None:
     package_dir = os.path.dirname(os.path.abspath(__file__))
     d = cache_dir(package_dir)

@@ -1,4 +1,4 @@
-"""Faster ``inline="always"`` in numba: one copy of a callee's scope per inlining, not one per block.
+"""Faster ``inline="always"`` in numba: a callee's scope copied once per inlining, not per block.
 
 numba inlines a callee by deep-copying its IR block by block
 (``numba.core.inline_closurecall.InlineWorker.inline_ir``, twice per call site). Every block's
@@ -11,10 +11,13 @@ copies were the largest single cost of their compile.
 `install` lets the blocks of one copy share one memo -- what ``copy.deepcopy`` of the whole
 block dictionary would do. Each block, statement and variable is still copied once, afresh for
 every copy; the scope is copied once per copy instead of once per block. The inlined IR, and so
-the compiled code, is the same (``tests/test_cache.py`` compares the results of kernels compiled
-with and without it); only the compile is faster (the Exact family's compile: 331 s -> 284 s on
-2 busy cores). The memo lives for one ``inline_ir`` call only, and starts afresh when a block
-of another scope (the second copy, of the first) or a block it has already copied comes.
+the compiled code, is the same (``tests/test_inline_copies.py`` compiles nested inlined kernels
+with and without it: the same LLVM IR; 19 of the tanh family's 20 cached object codes were
+byte-identical with and without it, the 20th differs between two compiles without it too);
+only the compile is faster (the RK families: 173 s -> 117 s in the parallel precompile). The
+memo lives for one ``inline_ir`` call only, and starts afresh when a block of another scope
+comes (the second copy, of the first), or a block -- or a shallow copy of one -- it has
+already copied.
 
 It is installed only over the numba code it was written for (the copy loop is checked in
 ``inline_ir``'s source); any other numba keeps its own behaviour. ``STICKSLIP_INLINE_COPIES=0``
@@ -49,7 +52,8 @@ class _BlockCopies:
 
     def deepcopy(self, x, memo=None):
         if self.active and memo is None and isinstance(x, self.block_type):
-            if x.scope is not self.scope or id(x) in self.memo:
+            if (x.scope is not self.scope or id(x) in self.memo
+                    or any(id(stmt) in self.memo for stmt in x.body[:1])):
                 self.scope, self.memo = x.scope, {}
             return copy.deepcopy(x, self.memo)
         return copy.deepcopy(x, memo)
@@ -84,6 +88,7 @@ def install(environ=os.environ) -> bool:
             copies.stop()
 
     inline_ir.__doc__ = original.__doc__
+    inline_ir.__wrapped__ = original
     inline_ir._stickslip_copies = True
     icc.copy = copies
     worker.inline_ir = inline_ir

@@ -2,9 +2,11 @@
 
 The first `simulate` of each treatment compiles its kernels (numba, ``cache=True``): about
 three minutes for `Exact` (two for ``Exact("numerical")``) and half a minute to a minute for
-each Runge-Kutta treatment, once per install and per change of the kernels' sources. `precompile` pays all of it at once, the kernel
-families in parallel processes (each a small run of the public `simulate`, so the cached
-signatures are exactly the ones a run uses): after it, every treatment starts in about a second.
+each Runge-Kutta treatment, once per install and per change of the kernels' sources.
+`precompile` pays all of it at once, the kernel families in parallel processes (each a small
+run of the public `simulate`, so the cached signatures are exactly the ones a run uses; numba's
+saves into the cache are locked, `_cache.lock_saves`): after it, every treatment starts in
+about a second.
 Run it after installing -- in a container build, before starting Dask workers, before a test
 run (the test suite does, when the cache is cold) -- with ``stickslip precompile``.
 

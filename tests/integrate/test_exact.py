@@ -594,10 +594,14 @@ def test_each_propagator_compiles_alone():
         return typer(**{k: (tab if k == "tab" else types.float64) for k in names})
 
     tableau = types.UniTuple(types.float64[:], 2)
-    assert pick(EL._advance_for, types.none).__name__ == "closed"
-    assert pick(EL._advance_for, tableau).__name__ == "numerical"
-    for typer in (EL._mode_data_for, EL._mode_propagators_for):
+    closed, numerical = pick(EL._advance_for, types.none), pick(EL._advance_for, tableau)
+    assert "CL" in closed.__code__.co_names and "NU" not in closed.__code__.co_names
+    assert "NU" in numerical.__code__.co_names and "CL" not in numerical.__code__.co_names
+    for typer, builder in ((EL._mode_data_for, "mode_closed"),
+                           (EL._mode_propagators_for, "mode_level2")):
         closed, numerical = pick(typer, types.none), pick(typer, tableau)
-        assert closed is not numerical
+        assert builder in closed.__code__.co_names
+        assert builder not in numerical.__code__.co_names
         assert numerical(*[None] * len(inspect.signature(numerical).parameters)) is None
     assert pick(EL._numerical_work_for, types.none)(1, 1, None, 1) is None
+    assert "new_workspace" in pick(EL._numerical_work_for, tableau).__code__.co_names

@@ -12,8 +12,9 @@ until it is done.
 
 The propagator is chosen when the loop compiles, by the type of ``tab``: None in
 `solve_closed`, DOP853's tableau in `solve_numerical` (`_advance` and the other overloads
-below). Each entry point compiles only its own propagator and its mode data: the closed form
-never compiles DOP853 nor DOP853 the closed-form data, and the two compile in parallel
+below). Each entry point compiles only its own propagator and its per-mode data: the closed
+form never compiles DOP853, nor DOP853 the closed form's mode data and cached propagators
+(both allocate the closed form's small per-run work arrays), and the two compile in parallel
 (`stickslip.precompile`).
 """
 
@@ -113,7 +114,7 @@ def _advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, sl
 
 
 # (not inlined: its call has more than 30 arguments, which Python passes as *args, and numba
-# inlines no overload called so; compiled without reference counting like its caller)
+# refuses to inline an overload called so; without reference counting, like its caller)
 @overload(_advance, jit_options={"_nrt": False})
 def _advance_for(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slot, ne,
                  mc, cc, cw, nw, rtol, atol, hmax, tab, z, za, kz, fire, torn, ts, ys, ms,

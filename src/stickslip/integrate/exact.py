@@ -2,7 +2,8 @@
 
 Python side only: the arrays the kernels read (`ExactModel`, `ClosedInput`, `KernelInput`),
 the checks that no input can make the solve run out of time resolution or memory, timing, and
-the `RunOutput`. The one event loop is compiled (``_exact_loop.py``) with its two propagators:
+the `RunOutput`. The one event loop is compiled (``_exact_loop.py``) once per propagator (each
+entry point compiles only its own):
 the closed form (``_closed_data.py`` per mode, ``_closed.py`` per cell: harmonic and
 piecewise-polynomial inputs, exact) and DOP853 (``_numerical.py``,
 ``Exact(propagation="numerical")``, the cross-check). The method and its guarantees:

@@ -38,8 +38,8 @@ def _precompile_if_cold(config, n_items):
 
 
 def pytest_collection_finish(session):
-    # under pytest-xdist (the default, see pyproject.toml) the controller decides, below,
-    # before it hands out the first test: its own collection is empty, its workers' are theirs
+    # under pytest-xdist (the default, see pyproject.toml) the controller collects nothing
+    # and decides below, before it hands out the first test; its workers never do
     if not hasattr(session.config, "workerinput"):
         _precompile_if_cold(session.config, len(session.items))
 

@@ -16,6 +16,7 @@ event loop in ``_exact_loop.py`` would load stale code (or fail to find a module
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 import sys
@@ -122,6 +123,7 @@ def lock_saves() -> bool:
         return True
     original = files.save
 
+    @functools.wraps(original)
     def save(self, key, data):
         try:
             fh = open(os.path.join(self._cache_path, "numba-saves.lock"), "a")
@@ -131,8 +133,6 @@ def lock_saves() -> bool:
             fcntl.flock(fh, fcntl.LOCK_EX)  # released when the file closes
             return original(self, key, data)
 
-    save.__doc__ = original.__doc__
-    save.__wrapped__ = original
     save._stickslip_locked = True
     files.save = save
     return True

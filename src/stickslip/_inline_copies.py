@@ -27,6 +27,7 @@ turns it off.
 from __future__ import annotations
 
 import copy
+import functools
 import inspect
 import os
 
@@ -40,20 +41,20 @@ class _BlockCopies:
 
     def __init__(self, block_type):
         self.block_type = block_type
-        self.active = False
         self.scope = None
-        self.memo: dict = {}
+        self.memo: dict | None = None  # None: no inlining runs
 
     def start(self):
-        self.active, self.scope, self.memo = True, None, {}
+        self.scope, self.memo = None, {}
 
     def stop(self):
-        self.active, self.scope, self.memo = False, None, {}
+        self.scope, self.memo = None, None
 
     def deepcopy(self, x, memo=None):
-        if self.active and memo is None and isinstance(x, self.block_type):
-            if (x.scope is not self.scope or id(x) in self.memo
-                    or any(id(stmt) in self.memo for stmt in x.body[:1])):
+        if self.memo is not None and memo is None and isinstance(x, self.block_type):
+            # afresh for another scope, or for a block (or a shallow copy of one, sharing its
+            # statements) this memo has already copied
+            if x.scope is not self.scope or id(x.body[0] if x.body else x) in self.memo:
                 self.scope, self.memo = x.scope, {}
             return copy.deepcopy(x, self.memo)
         return copy.deepcopy(x, memo)
@@ -80,6 +81,7 @@ def install(environ=os.environ) -> bool:
     copies = _BlockCopies(ir.Block)
     original = worker.inline_ir
 
+    @functools.wraps(original)  # (sets ``__wrapped__``: numba's own, to undo it)
     def inline_ir(self, *args, **kwargs):
         copies.start()
         try:
@@ -87,8 +89,6 @@ def install(environ=os.environ) -> bool:
         finally:
             copies.stop()
 
-    inline_ir.__doc__ = original.__doc__
-    inline_ir.__wrapped__ = original
     inline_ir._stickslip_copies = True
     icc.copy = copies
     worker.inline_ir = inline_ir

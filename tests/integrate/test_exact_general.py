@@ -390,6 +390,59 @@ def test_mode_spectral_bound_is_an_upper_bound():
             assert rho <= cc.rho[0] * (1 + 1e-12) and cc.rho[0] <= 2.0 * rho
 
 
+def test_slope_bound_of_the_event_functions_holds_over_a_cell():
+    # the propagator leaves an event function far above zero unevaluated on a cell while its
+    # value exceeds its largest fall there, h (|Ex At| max|x| + sum_k w_k |Es_k|): that bound
+    # must exceed the slope of g = Ex x + Es s along the exact motion x(t) = expm(At t) x0
+    # (scipy), s = [sin w_k t, cos w_k t] -- the slope here by central differences of g
+    from stickslip.excitation import kernel_input
+    from stickslip.integrate import _closed_data as CD
+    from stickslip.integrate import _modes as MO
+    from stickslip.integrate.exact import closed_input, exact_model
+
+    rng = np.random.default_rng(11)
+    exc = HarmonicSum((Harmonic(0.01, 7.0), Harmonic(0.004, 31.0, 1.0), Harmonic(0.002, 90.0)))
+    checked = 0
+    for _ in range(4):
+        sys_ = random_structure(rng, n_bodies=3, n_friction=4)
+        em = exact_model(sys_)
+        ki = kernel_input(exc, sys_.input_delays)
+        ci = closed_input(ki, sys_.n_inputs)
+        n2, ne, N = 2 * em.n, 3 * em.m, ki.om.size
+        nx = n2 + 1
+        mc = MO.new_mode_cache(em.n, em.m, em.nz, 4)
+        cc = CD.new_closed_cache(4, 1, nx, n2, N, ne, 1)
+        for _ in range(4):
+            mode = rng.integers(-1, 2, em.m).astype(np.int8)
+            MO.build_mode(mode, em, 0, mc)
+            CD.mode_closed(0, em, ci, mc, cc, 1.0)
+            if cc.taylor_only[0]:
+                continue
+            A = cc.Ax[0, :nx, :nx]
+            x0 = np.append(rng.normal(scale=1e-2, size=n2), 1.0)
+            h = 2.0 * cc.hcell[0]  # twice a cell: the bound holds for any length
+            t = np.linspace(0.0, h, 401)
+            t0 = rng.uniform(0.0, 1.0)
+            X = np.array([scipy.linalg.expm(A * ti) @ x0 for ti in t])
+            xmax = np.abs(X).max(axis=0)
+            om = ki.om
+
+            def g(e, ti, xi):
+                s = np.ravel(np.column_stack([np.sin(om * (t0 + ti)), np.cos(om * (t0 + ti))]))
+                return cc.Ex[0, e, :nx] @ xi + cc.Es[0, e, :2 * N] @ s
+
+            dt = 1e-7 * h
+            for e in range(mc.nev[0]):
+                bound = cc.M1h[0, e] + np.abs(cc.Dr[0, e, :nx]) @ xmax
+                for ti in t[1:-1:20]:
+                    xp = scipy.linalg.expm(A * (ti + dt)) @ x0
+                    xm = scipy.linalg.expm(A * (ti - dt)) @ x0
+                    slope = (g(e, ti + dt, xp) - g(e, ti - dt, xm)) / (2 * dt)
+                    assert abs(slope) <= bound * (1 + 1e-6) + 1e-9 * abs(bound)
+                    checked += 1
+    assert checked > 500
+
+
 # ------------------------------------------------------------------------------------------
 # an input velocity jump (a sampled track that starts under the rear wheelsets during the run)
 # ------------------------------------------------------------------------------------------

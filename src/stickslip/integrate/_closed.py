@@ -45,6 +45,9 @@ LEVEL2 = -1
 ZERO_ULPS = 64.0  # a value within this many roundings of its terms' scale is zero
 CLEAR_ULPS = 6.4e4  # a slope beyond 1e3 times that is clearly nonzero
 ROW_DOTS = 12  # `layout_term`: DOFs up to which the rows of v' are dot products
+#: an event function at least this many times its largest possible fall over a cell above
+#: zero is not evaluated on the cell (`advance`)
+FAR = 4.0
 
 #: the propagator's work arrays: closed states at the cell ends, harmonics, Taylor vectors and
 #: their magnitudes, polynomial coefficients and scales, the root stack, event values and slopes
@@ -52,10 +55,13 @@ ROW_DOTS = 12  # `layout_term`: DOFs up to which the rows of v' are dot products
 #: per-harmonic scratch rows (values, slopes, powers), each channel's slope before a knot and
 #: each harmonic's turn over one output interval (cos, sin), and the instant whose harmonics
 #: ``sb`` holds as `set_harmonics` computes them (NaN if none: an event's, reused by the loop's
-#: inputs and the restart), each channel's knot-search hint and a row's Taylor part
+#: inputs and the restart), each channel's knot-search hint, a row's Taylor part, and for the
+#: event functions far from zero (``far``: their values not evaluated since, `advance`) a
+#: lower bound of each at the current instant (``lb``)
 ClosedWork = namedtuple("ClosedWork", [
     "x", "xb", "sv", "sb", "srow", "wrow", "X", "Xa", "Pc", "Sc", "stack", "ga", "gb", "da",
-    "db", "gtol", "xbar", "hv", "hd", "hp", "ul", "rc", "rs", "acc", "tsb", "kc", "yr"])
+    "db", "gtol", "xbar", "hv", "hd", "hp", "ul", "rc", "rs", "acc", "tsb", "kc", "yr", "lb",
+    "far"])
 
 
 @njit(cache=True)
@@ -66,7 +72,7 @@ def new_closed_work(nx, N, ne, R):
         z(nx), z(nx), z(nsw), z(nsw), z(nsw), z(nx + nsw), z((KMAX, nx)), z((KMAX, nx)),
         z(KMAX), z(KMAX), z(160), z(ne), z(ne), z(ne), z(ne), z(ne), z(nx), z(N), z(N), z(N),
         z(R), z(N), z(N), z((nx - 1 - 4 * R) // 2), np.full(1, np.nan),
-        np.zeros(max(R, 1), np.int64), z(nx))
+        np.zeros(max(R, 1), np.int64), z(nx), z(ne), np.zeros(ne, np.bool_))
 
 
 @njit(cache=True)
@@ -393,12 +399,12 @@ def taylor_at(X, K, n, s, absolute, out):
 # ---------------------------------------------------------------------------------------------
 @njit(cache=True, _nrt=False)
 def enter(ci, t, y, slot, ne, nx, n2, Pi, Ex, Es, Dr, Ah, x, sv, ga, da, gtol, za, kz, sb,
-          tsb, kc):
+          tsb, kc, far):
     """The closed state at (t, y) in the mode of ``slot``: ``x = [y - Pi s, 1, p]``, and the
     event functions there: value, slope, zero tolerance and at-zero flag ``za`` (1: within
     rounding, 2: known to start at zero -- ``kz``, the relative velocity of an element that
     just broke away or reversed). The harmonics are ``sb``'s if it holds them at t
-    (``tsb[0] == t``: a restart at the event just found)."""
+    (``tsb[0] == t``: a restart at the event just found). No function is ``far`` here."""
     om = ci.om  # read once (`advance`)
     nsw = 2 * om.size
     if tsb[0] == t:
@@ -419,6 +425,7 @@ def enter(ci, t, y, slot, ne, nx, n2, Pi, Ex, Es, Dr, Ah, x, sv, ga, da, gtol, z
         # event instant is known to a few ulps of t: the function there to that much)
         gtol[e] = ZERO_ULPS * EPS * sc + 8.0 * EPS * abs(d * t) + 1e-300
         za[e] = 2 if kz[e] else (1 if abs(v) <= gtol[e] else 0)
+        far[e] = False
 
 
 @njit(cache=True, fastmath={"reassoc", "contract"}, _nrt=False)
@@ -530,9 +537,9 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
     X, Xa, Pc, Sc, stack = w.X, w.Xa, w.Pc, w.Sc, w.stack
     ga, gb, da, db, gtol, xbar = w.ga, w.gb, w.da, w.db, w.gtol, w.xbar
     hv, hd, hp, ul, rc, rs, acc, tsb = w.hv, w.hd, w.hp, w.ul, w.rc, w.rs, w.acc, w.tsb
-    kc, yr = w.kc, w.yr
+    kc, yr, lb, far = w.kc, w.yr, w.lb, w.far
     Ec, Bc, Yr, Ex, Es, Ea, Dr = cc.Ec, cc.Bc, cc.Yr, cc.Ex, cc.Es, cc.Ea, cc.Dr
-    Br, Pi, M2h, M4h, Ah = cc.Br, cc.Pi, cc.M2h, cc.M4h, cc.Ah
+    Br, Pi, M1h, M2h, M4h, Ah = cc.Br, cc.Pi, cc.M1h, cc.M2h, cc.M4h, cc.Ah
     Ax, Aa, AdT, AaT = cc.Ax, cc.Aa, cc.AdT, cc.AaT
     # the arrays read out of their tuples once, not inside the loops: each such read is an
     # atomic reference-count increment and decrement
@@ -548,7 +555,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
     om = ci.om
     if not resume:
         enter(ci, t, y, slot, ne, nx, n2, Pi, Ex, Es, Dr, Ah, x, sv, ga, da, gtol, za, kz, sb,
-              tsb, kc)
+              tsb, kc, far)
     hc = hcell[slot]
     forced = taylor_only[slot]
     # a standard cell: J output intervals (dt_out <= hcell), 1/nsub of one, or hcell
@@ -682,9 +689,25 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
         # and slopes at both ends stays above the largest error the interpolant can make,
         # h^4 M4 / 384 (M4 bounds the fourth derivative on the cell: |Ex At^4| times the bound
         # of |x| over the cell, plus the harmonics' w^4); the others are searched on their
-        # Taylor polynomial, which cannot skip a root
+        # Taylor polynomial, which cannot skip a root. Before that, a function far above zero
+        # is excluded by the bound of its slope over the cell, M1 = |Ex At| xbar + the
+        # harmonics' sum w_k |Es_k|: it falls by at most M1 h. Its values are then not
+        # evaluated (``far``) and its lower bound ``lb`` is carried from cell to cell, until it
+        # comes within FAR falls of zero (its values at the cell start are then evaluated) or
+        # the next restart (`enter`) -- the harmonic terms are most of an evaluation
         need = False
         for e in range(ne):
+            if not forced and za[e] == 0:
+                lo = lb[e] if far[e] else ga[e]
+                fall = (M1h[slot, e] + dot(Dr[slot, e], xbar, nx, 0, True, False)) * h * 1.000001
+                if lo > FAR * fall + gtol[e]:
+                    far[e] = True
+                    lb[e] = lo - fall
+                    fire[e] = False
+                    continue
+                if far[e]:
+                    far[e] = False
+                    ga[e], da[e] = value_slope(Ex, Es, Dr, slot, e, x, sv, om, nx)
             v, d = value_slope(Ex, Es, Dr, slot, e, xb, sb, om, nx)
             gb[e] = v
             db[e] = d
@@ -775,6 +798,9 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
                 if e == estar:
                     fire[e] = True
                     continue
+                if far[e]:  # above zero on the whole cell
+                    fire[e] = False
+                    continue
                 v, d = value_slope(Ex, Es, Dr, slot, e, xb, sb, om, nx)
                 if v > 1e3 * (gtol[e] + abs(d) * h * window) and za[e] == 0:
                     fire[e] = False  # clearly positive at the event
@@ -797,6 +823,8 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
         for k in range(nsw):
             sv[k] = sb[k]
         for e in range(ne):
+            if far[e]:
+                continue
             ga[e] = gb[e]
             da[e] = db[e]
             # a function still within rounding of zero (a restart a few ulps before a row,
@@ -828,8 +856,10 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
                 ul[c] = x[n2 + 1 + 4 * c + 1]  # the slope of the piece that ends here
             for e in range(ne):
                 kz[e] = False
+                if far[e]:  # its value before the knot, for the jump test below
+                    gb[e], db[e] = value_slope(Ex, Es, Dr, slot, e, x, sv, om, nx)
             enter(ci, t, y, slot, ne, nx, n2, Pi, Ex, Es, Dr, Ah, x, sv, ga, da, gtol, za, kz, sb,
-                  tsb, kc)
+                  tsb, kc, far)
             tknot = next_knot(R, bk, t + dk, kc)
             jump = False
             for e in range(ne):

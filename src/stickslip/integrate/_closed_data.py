@@ -48,7 +48,7 @@ ClosedCache = namedtuple("ClosedCache", [
     "Ax", "Aa", "Pi", "Br", "Ex", "Es", "Ea", "Dr", "M2h", "M4h", "Ah", "rho", "wmax", "hcell",
     "taylor_only",
     "spent", "l2of", "owner2", "used2", "Ec", "Bc", "Yr", "rotc", "rots", "J2", "hc2",
-    "AdT", "AaT", "pfp", "wforce", "dslot", "dnext"])
+    "AdT", "AaT", "pfp", "wforce", "dslot", "dnext", "M1h"])
 
 #: ``pfp``/``wforce``: each slot's forcing fingerprint (`_forcing_print`) and the highest
 #: frequency that forces it; ``dslot``/``dnext``: a ring of the last `DONORS` slots whose
@@ -80,7 +80,8 @@ def new_closed_cache(slots, slots2, nx, n2, N, ne, jrows):
         e((slots2, jrows, n2, nx + 2 * N)), e((slots2, N)),
         e((slots2, N)), np.zeros(slots2, np.int64), np.zeros(slots2),
         e((slots, n2 + 1 + 3 * R, n2 // 2)), e((slots, n2 + 1 + 3 * R, n2 // 2)),
-        e(slots), e(slots), np.full(DONORS, -1, np.int64), np.zeros(1, np.int64))
+        e(slots), e(slots), np.full(DONORS, -1, np.int64), np.zeros(1, np.int64),
+        e((slots, ne)))
 
 
 @njit(cache=True)
@@ -160,7 +161,7 @@ def _particular(slot, Acc, Om, om, n, n2, r, U, N, Pi, Br, cc):
         w = om[k]
         for i in range(n):
             for j in range(n):
-                D[i, j] = -Acc[slot, i, j] - 1j * w * Acc[slot, i, n + j]
+                D[i, j] = complex(-Acc[slot, i, j], -w * Acc[slot, i, n + j])
             D[i, i] -= w * w
         amp = 0.0
         for i in range(n):
@@ -207,15 +208,16 @@ def mode_closed(slot, em, ci, mc, cc, t_span):
     forcing, y~' += Br s), ``Ex``/``Es`` (event rows over x and s) and ``Ea`` (each harmonic's
     amplitude in each event function), ``Dr`` (per event function ``[Ex At, |Ex At^2|,
     |Ex At^4|, Ex At^2, Ex At^3]``: its derivatives' rows and their bounds' rows),
-    ``M2h``/``M4h``/``Ah`` (the harmonics' bounds of those derivatives and the size of each
-    event function), ``rho`` (a bound of At's spectral radius), the cell length ``hcell`` and
-    ``taylor_only`` (a resonant harmonic: no cached propagators)."""
+    ``M1h``/``M2h``/``M4h``/``Ah`` (the harmonics' bounds of the first, second and fourth
+    derivatives and the size of each event function), ``rho`` (a bound of At's spectral
+    radius), the cell length ``hcell`` and ``taylor_only`` (a resonant harmonic: no cached
+    propagators)."""
     # every array read out of its tuple once: inside the loops each read was an atomic
     # reference-count increment and decrement (with csolve_into's, the vehicle's share of
     # them fell from 8.4 % to 3.8 % of its solve, perf)
     Acc, Ev, nev, einfo = mc.Acc, mc.Ev, mc.nev, mc.einfo
     Ax, Pi, Br, Ex, Es, Ea, Dr = cc.Ax, cc.Pi, cc.Br, cc.Ex, cc.Es, cc.Ea, cc.Dr
-    Aa, AdT, AaT, M2h, M4h, Ah = cc.Aa, cc.AdT, cc.AaT, cc.M2h, cc.M4h, cc.Ah
+    Aa, AdT, AaT, M1h, M2h, M4h, Ah = cc.Aa, cc.AdT, cc.AaT, cc.M1h, cc.M2h, cc.M4h, cc.Ah
     om, Om, load = ci.om, ci.Om, em.load
     n = em.n
     n2 = 2 * n
@@ -291,6 +293,7 @@ def mode_closed(slot, em, ci, mc, cc, t_span):
             for k in range(N):
                 Ea[slot, e, k] = Ea[slot, e - 1, k]
             M2h[slot, e] = M2h[slot, e - 1]
+            M1h[slot, e] = M1h[slot, e - 1]
             M4h[slot, e] = M4h[slot, e - 1]
             Ah[slot, e] = Ah[slot, e - 1]
             continue
@@ -307,6 +310,7 @@ def mode_closed(slot, em, ci, mc, cc, t_span):
             if a != 0.0:
                 for c in range(2 * N):
                     Es[slot, e, c] += a * Om[j, c]
+        m1 = 0.0
         m2 = 0.0
         m4 = 0.0
         ah = 0.0
@@ -318,9 +322,11 @@ def mode_closed(slot, em, ci, mc, cc, t_span):
                 # relative velocity) bounds the cell like one that forces the state does
                 wmax = max(wmax, om[k])
             w2 = om[k] ** 2
+            m1 += a * om[k]
             m2 += a * w2
             m4 += a * w2 * w2
             ah += a
+        M1h[slot, e] = m1
         M2h[slot, e] = m2
         M4h[slot, e] = m4
         Ah[slot, e] = ah

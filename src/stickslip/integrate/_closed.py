@@ -32,7 +32,7 @@ from ._closed_data import (
     CHEAP2, EPS, JMAX, knot_merge, knot_search, next_knot, poly_state, set_harmonics,
 )
 from ._inputs import SLOPE_ULPS, slope_scale
-from ._linalg import dot
+from ._linalg import dot, fmax, fmin
 from ._modes import EV_ZERO, STICK, gridtime
 from ._trig import sin_cos
 from ._poly import (
@@ -166,13 +166,13 @@ def layout_term(Ax, AdT, slot, X, k, f, n, n2, nx, acc, Br, forced, sv, om, h):
         b = acc[i] * f
         X[k, i] = a
         X[k, n + i] = b
-        nrm = max(nrm, abs(a), abs(b))
+        nrm = fmax(fmax(nrm, abs(a)), abs(b))
     X[k, n2] = 0.0
     for base in range(n2 + 1, nx, 4):
         for q in range(3):
             a = X[k - 1, base + q + 1] * f
             X[k, base + q] = a
-            nrm = max(nrm, abs(a))
+            nrm = fmax(nrm, abs(a))
         X[k, base + 3] = 0.0
     return nrm
 
@@ -187,7 +187,7 @@ def taylor_vectors(Ax, AdT, Br, forced, slot, x0, sv, om, h, X, n, nx, acc):
     big = 0.0
     for i in range(nx):
         X[0, i] = x0[i]
-        big = max(big, abs(x0[i]))
+        big = fmax(big, abs(x0[i]))
     small = 0
     K = 1
     for k in range(1, KMAX):
@@ -228,7 +228,7 @@ def cell_root(Ex, Es, Ea, slot, e, X, Xa, K, nx, s, om, h, deflate, P, S, stack,
     # rounding bound of what the polynomial misses: the scale of its largest terms
     big = 0.0
     for k in range(K):
-        big = max(big, S[k])
+        big = fmax(big, S[k])
     rem = ZERO_ULPS * EPS * big + 1e-300
     d = 0
     if deflate > 0 or P[0] <= rem:
@@ -351,7 +351,7 @@ def deflated_clear(Es, Ea, Dr, M2h, M4h, slot, e, x, sv, om, xbar, h, nx):
         return False
     if d2 <= CLEAR_ULPS * EPS * a2 + 1e-300:
         return False
-    return 0.5 * d2 + min(0.0, d3 * h / 6.0) - m4 * h * h / 24.0 > 0.0
+    return 0.5 * d2 + fmin(0.0, d3 * h / 6.0) - m4 * h * h / 24.0 > 0.0
 
 
 @njit(cache=True, inline="always")
@@ -512,7 +512,7 @@ def last_end(T, step, k, limit):
     """The largest ``k' >= k`` with ``T + k' step <= limit`` (k if none): the last output row
     (``T = t0``, ``step = dt_out``) or sub-cell end (``T`` the interval's start, ``step`` the
     sub-cell) that a Taylor cell of length up to ``limit - t`` reaches."""
-    kk = max(k, int((limit - T) / step))
+    kk = fmax(k, int((limit - T) / step))
     while kk > k and T + kk * step > limit:
         kk -= 1
     return kk
@@ -561,7 +561,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
     # a standard cell: J output intervals (dt_out <= hcell), 1/nsub of one, or hcell
     if record:
         if dt_out <= hc:
-            J = min(JMAX, int(hc / dt_out))
+            J = fmin(JMAX, int(hc / dt_out))
             hstd = J * dt_out
             nsub = 1
         else:
@@ -603,7 +603,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
                 if aligned:
                     tb = gridtime(kg - 1 + J, nint, t0, t1, dt_out)
                 elif at_grid:  # the run's last rows: one Taylor cell over them
-                    tb = min(t + hc, t1)
+                    tb = fmin(t + hc, t1)
                 elif by_taylor:  # after an event: one Taylor cell (above)
                     tb = gridtime(last_end(t0, dt_out, kg, t + hc), nint, t0, t1, dt_out)
                 else:  # after an event: to the next row, where standard cells resume
@@ -740,7 +740,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
                 if r_ >= 0.0 and (sig < 0.0 or r_ < sig):
                     sig = r_
                     estar = e
-        te = tb if sig < 0.0 else min(t + sig * h, tb)
+        te = tb if sig < 0.0 else fmin(t + sig * h, tb)
         # ---- output rows inside the cell (up to the event) --------------------------------
         if record:
             if use2 and J2[l2] > 1:
@@ -793,7 +793,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
             # one instant, decided jointly). Not within the first root's uncertainty: a
             # grazing first root is uncertain by far more than rounding, and a neighbour
             # still moving there must not be stopped with it (a velocity jump)
-            window = 8.0 * EPS * max(abs(te), h) / h
+            window = 8.0 * EPS * fmax(abs(te), h) / h
             for e in range(ne):
                 if e == estar:
                     fire[e] = True

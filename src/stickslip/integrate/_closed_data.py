@@ -31,7 +31,7 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
-from ._linalg import csolve_into, expm, matmul, spectral_bound
+from ._linalg import csolve_into, expm, fmax, fmin, matmul, spectral_bound
 from ._trig import harmonics_at, sin_cos
 
 H_RHO = 0.5  # cell length times the spectral bound: every component turns by <= 0.5 rad
@@ -496,7 +496,7 @@ def knot_merge(t):
     at 30 m/s, and the fourth's with the output rows): each such pair cost a cell a few ulps
     long. Moving a piece's start by 64 ulps of t changes the input by less than its own
     rounding there (an instant is only known to a few ulps)."""
-    return KNOT_ULPS * EPS * max(1.0, abs(t))
+    return KNOT_ULPS * EPS * fmax(1.0, abs(t))
 
 
 @njit(cache=True, inline="always")
@@ -507,5 +507,5 @@ def next_knot(R, bk, t, kc):
     for c in range(R):
         kk = knot_search(bk, c, t, True, kc)
         if kk < bk.shape[1]:
-            best = min(best, bk[c, kk])
+            best = fmin(best, bk[c, kk])
     return best

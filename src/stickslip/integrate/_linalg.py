@@ -23,6 +23,20 @@ SHORT = 8
 
 
 @njit(cache=True, inline="always")
+def fmax(a, b):
+    """``max(a, b)``, inlined: numba compiles the builtin as a call to a function of its own
+    (2 % of the 6-DOF vehicle's solve in the cell loop's calls, perf). The builtin's rule: b
+    where ``b > a``, else a."""
+    return b if b > a else a
+
+
+@njit(cache=True, inline="always")
+def fmin(a, b):
+    """``min(a, b)``, inlined (`fmax`): b where ``b < a``, else a."""
+    return b if b < a else a
+
+
+@njit(cache=True, inline="always")
 def term(a, b, abs_a, abs_b):
     """``a b``, with ``|a|`` for a where `abs_a`, ``|b|`` for b where `abs_b`."""
     if abs_a:

@@ -18,6 +18,8 @@ from __future__ import annotations
 
 from numba import njit
 
+from ._linalg import fmax, fmin
+
 KMAX = 40  # most Taylor terms of a cell (about 20 suffice for rho h <= 0.5)
 
 
@@ -26,7 +28,7 @@ def settled(nrm, big, small):
     """The Taylor series' stopping rule: ``(big, small)`` after a term of size ``nrm`` --
     the largest term so far, and how many terms in a row fell below 1e-17 of it (two end
     the series)."""
-    big = max(big, nrm)
+    big = fmax(big, nrm)
     return big, small + 1 if nrm <= 1e-17 * big else 0
 
 
@@ -75,7 +77,7 @@ def _refine(c, off, K, lo, hi):
             hi = s
         else:
             lo = s
-        tol = 4e-16 * max(1.0, hi)
+        tol = 4e-16 * fmax(1.0, hi)
         if hi - lo <= tol:
             break
         d = pder(c, off, K, s)
@@ -109,7 +111,7 @@ def first_root(c, off, K, rem, stack):
         qlo = pval(c, off, K, lo)
         dlo = pder(c, off, K, lo)
         M = curvature_bound(c, off, K, hi)
-        lb = min(qlo, qlo + dlo * w - 0.5 * M * w * w)
+        lb = fmin(qlo, qlo + dlo * w - 0.5 * M * w * w)
         if lb > rem:
             continue
         qhi = pval(c, off, K, hi)
@@ -149,7 +151,7 @@ def hermite_min(f0, d0, f1, d1):
     a = 2.0 * (f0 - f1) + d0 + d1
     b = 3.0 * (f1 - f0) - 2.0 * d0 - d1
     c = d0
-    lowest = min(f0, f1)
+    lowest = fmin(f0, f1)
     # stationary points of H: 3a s^2 + 2b s + c = 0
     if a != 0.0:
         disc = b * b - 3.0 * a * c
@@ -157,9 +159,9 @@ def hermite_min(f0, d0, f1, d1):
             sq = disc ** 0.5
             for r in ((-b + sq) / (3.0 * a), (-b - sq) / (3.0 * a)):
                 if 0.0 < r < 1.0:
-                    lowest = min(lowest, ((a * r + b) * r + c) * r + f0)
+                    lowest = fmin(lowest, ((a * r + b) * r + c) * r + f0)
     elif b != 0.0:
         r = -c / (2.0 * b)
         if 0.0 < r < 1.0:
-            lowest = min(lowest, (b * r + c) * r + f0)
+            lowest = fmin(lowest, (b * r + c) * r + f0)
     return lowest

@@ -22,6 +22,8 @@ from __future__ import annotations
 
 from numba import njit
 
+from ._linalg import fmax, fmin
+
 #: free blocks whose pivots fall below this ratio are treated as singular (regularized)
 RCOND_MIN = 1e-10
 REG = 1e-12
@@ -40,8 +42,8 @@ def _solve_dense(A, b, rb, ns):
             if abs(A[i, k]) > piv:
                 piv = abs(A[i, k])
                 p = i
-        big = max(big, piv)
-        small = min(small, piv)
+        big = fmax(big, piv)
+        small = fmin(small, piv)
         if piv == 0.0:
             return 0.0
         if p != k:
@@ -83,7 +85,7 @@ def box_solve(G, ns, fb, ib, Gw):
     if ns == 1:
         j = ib[0, 0]
         f = fb[0, 0] / G[j, j]
-        fb[2, 0] = min(max(f, -fb[1, 0]), fb[1, 0])
+        fb[2, 0] = fmin(fmax(f, -fb[1, 0]), fb[1, 0])
         return 1
     if ns == 2:  # fast path: the unconstrained solution, if it is inside the box, is the answer
         j0 = ib[0, 0]
@@ -106,14 +108,14 @@ def box_solve(G, ns, fb, ib, Gw):
         gmax = 0.0
         lmax = 0.0
         for i in range(ns):
-            gmax = max(gmax, G[ib[0, i], ib[0, i]])
-            lmax = max(lmax, fb[1, i])
+            gmax = fmax(gmax, G[ib[0, i], ib[0, i]])
+            lmax = fmax(lmax, fb[1, i])
         for i in range(ns):
-            fb[4, i] = REG * gmax * lmax / max(fb[1, i], 1e-300 * lmax + 1e-300)
+            fb[4, i] = REG * gmax * lmax / fmax(fb[1, i], 1e-300 * lmax + 1e-300)
         it = _bpp(G, ns, fb, ib, Gw, 0.0)
     if it < 0:
         for i in range(ns):
-            fb[2, i] = min(max(fb[2, i], -fb[1, i]), fb[1, i])
+            fb[2, i] = fmin(fmax(fb[2, i], -fb[1, i]), fb[1, i])
         return -1
     return it
 
@@ -128,7 +130,7 @@ def _bpp(G, ns, fb, ib, Gw, rcond_min):
     backups = 3
     scale = 0.0
     for i in range(ns):
-        scale = max(scale, abs(fb[0, i]))
+        scale = fmax(scale, abs(fb[0, i]))
     tol = 1e-13 * (scale + 1e-300)
     for it in range(1, 50 * ns + 100):
         # solve the free block with the bound ones at their limits

@@ -172,9 +172,9 @@ def _particular(slot, Acc, Om, om, n, n2, r, U, N, Pi, Br, cc):
                 sr += a * Om[j, 2 * k + 1]  # b = (cos column) - i (sin column)
                 si -= a * Om[j, 2 * k]
             p[i] = sr + 1j * si
-            amp = max(amp, abs(sr) + abs(si))
+            amp = fmax(amp, abs(sr) + abs(si))
         if amp > 0.0:
-            wmax = max(wmax, w)
+            wmax = fmax(wmax, w)
         for i in range(n2):
             Br[slot, i, 2 * k] = 0.0
             Br[slot, i, 2 * k + 1] = 0.0
@@ -320,7 +320,7 @@ def mode_closed(slot, em, ci, mc, cc, t_span):
             if a > 0.0:
                 # a harmonic seen by an event function directly (e.g. the track velocity in a
                 # relative velocity) bounds the cell like one that forces the state does
-                wmax = max(wmax, om[k])
+                wmax = fmax(wmax, om[k])
             w2 = om[k] ** 2
             m1 += a * om[k]
             m2 += a * w2

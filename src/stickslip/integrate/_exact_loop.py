@@ -33,6 +33,7 @@ from ..codes import (
 from . import _closed as CL
 from . import _closed_data as CD
 from . import _numerical as NU
+from ._linalg import fmax
 from ._modes import (
     C_BUILDS, C_HITS, C_MISSES, C_PROP, C_SEL, EV_ZERO, FIRED_CONTACT, FIRED_LIFT, FIRED_NONE,
     FIRED_START, FIRED_TORN, LIFTED,
@@ -216,7 +217,7 @@ def _committed(em, mc, slot, mode, mode_prev, fired, z, y, Gi, gw, diag, ts, ys,
                n2, m, t, record, kz, tz):
     """After a switch, in the new mode's slot: the state projected onto its stick constraints,
     the event's second row, the restart's known roots. Returns the row count."""
-    diag[0] = max(diag[0], project(z, slot, mode, em, Gi, gw))
+    diag[0] = fmax(diag[0], project(z, slot, mode, em, Gi, gw))
     for i in range(n2):
         y[i] = z[i]
     if record:
@@ -341,7 +342,7 @@ def _events(em, ki, ci, t0, t1, dt_out, record, max_events, max_cells, max_chatt
             break
         counters[C_SEL] += 1
         # Zeno / chattering: mode selections piling up at one instant
-        if t - t_last <= chatter_window * max(1.0, abs(t)):
+        if t - t_last <= chatter_window * fmax(1.0, abs(t)):
             chatter += 1
         else:
             chatter = 0
@@ -465,7 +466,7 @@ def _solve(em, ki, ci, t0, t1, y0, dt_out, record, max_events, max_cells, max_ch
     counters[C_BUILDS] += 1
     counters[C_MISSES] += 1
     _mode_data(tab, slot, em, ci, mc, cc, span)
-    diag[0] = max(diag[0], project(z, slot, mode, em, Gi, gw))
+    diag[0] = fmax(diag[0], project(z, slot, mode, em, Gi, gw))
     for i in range(n2):
         y[i] = z[i]
     # an element that starts slipping from rest starts its relative velocity at zero

@@ -22,7 +22,7 @@ from ._poly import KMAX
 from ._modes import (
     STICK, build_mode, fill_input, fill_z_row, find_slot, new_mode_cache, slip_columns,
 )
-from ._linalg import dot
+from ._linalg import dot, fmax, fmin
 from ._trig import harmonics_into
 from .contracts import ExactRows
 
@@ -120,8 +120,8 @@ def _row_values(em, ki, mc, ts, ys, modes, z, sv, mode, prev, u, du, acc, vrel, 
             if mode[j] == STICK:
                 # a stick force is within its limit by construction and equals it at breakaway;
                 # clip the rounding (~1e-13 relative) so that |Ff| <= limit holds exactly
-                lim = max(dot(Ls[j], z, nz, 0, False, False), 0.0)
-                f = min(max(f, -lim), lim)
+                lim = fmax(dot(Ls[j], z, nz, 0, False, False), 0.0)
+                f = fmin(fmax(f, -lim), lim)
                 vrel[row, j] = 0.0
             else:
                 vrel[row, j] = dot(Gz[j], z, nz, 0, False, False)
@@ -242,12 +242,12 @@ def _work_rows(em, ki, ci, ts, ys, modes, gl_x, gl_w, gl_n, gl_c, mc, cc, works,
         CD.poly_state(R, bk, ccoef, ta, ta, x, n2, False, kc)
         t = ta
         while t < tb:
-            te = min(tb, t + hcell[slot])
+            te = fmin(tb, t + hcell[slot])
             if R > 0:
-                te = min(te, CD.next_knot(R, bk, t, kc))
+                te = fmin(te, CD.next_knot(R, bk, t, kc))
             h = te - t
             K = CL.taylor(Ax, AdT, Br, taylor_only, wmax, slot, x, sv, om, h, X, nx, n2, acc)
-            th = 2.0 * max(rho[slot], wmax[slot]) * h
+            th = 2.0 * fmax(rho[slot], wmax[slot]) * h
             g = 0
             while g + 1 < gl_n.size and gl_c[g] * th ** (2 * gl_n[g]) > GAUSS_TOL:
                 g += 1

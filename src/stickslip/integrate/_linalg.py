@@ -24,9 +24,11 @@ SHORT = 8
 
 @njit(cache=True, inline="always")
 def fmax(a, b):
-    """``max(a, b)``, inlined: numba compiles the builtin as a call to a function of its own
-    (2 % of the 6-DOF vehicle's solve in the cell loop's calls, perf). The builtin's rule: b
-    where ``b > a``, else a."""
+    """``max(a, b)`` of two numbers, inlined: numba compiles the builtin as a call to a
+    function of its own (2 % of the 6-DOF vehicle's solve, perf), which also keeps a loop
+    from vectorizing. The builtin's rule: b where ``b > a``, else a -- the same result, NaN
+    included. The kernels' loops use it (and `fmin`) for every maximum and minimum of two
+    numbers; sizes computed once (``max(m, 1)``) keep the builtin."""
     return b if b > a else a
 
 
@@ -103,8 +105,8 @@ def solve_multi(A, B, ns, nrhs):
             if abs(A[i, k]) > piv:
                 piv = abs(A[i, k])
                 p = i
-        big = max(big, piv)
-        small = min(small, piv)
+        big = fmax(big, piv)
+        small = fmin(small, piv)
         if piv == 0.0:
             return 0.0
         if p != k:
@@ -152,8 +154,8 @@ def csolve_into(M, x):
             if a > piv:
                 piv = a
                 p = i
-        big = max(big, piv)
-        small = min(small, piv)
+        big = fmax(big, piv)
+        small = fmin(small, piv)
         if piv == 0.0:
             return 0.0
         if p != k:
@@ -188,7 +190,7 @@ def norm1(A):
         s = 0.0
         for i in range(n):
             s += abs(A[i, j])
-        best = max(best, s)
+        best = fmax(best, s)
     return best
 
 
@@ -327,7 +329,7 @@ def weighted_pinv(G, S, ns, w):
     lam, V = np.linalg.eigh(H)
     top = 0.0
     for a in range(ns):
-        top = max(top, abs(lam[a]))
+        top = fmax(top, abs(lam[a]))
     cut = 1e-11 * top
     P = np.zeros((ns, ns))
     rank = 0

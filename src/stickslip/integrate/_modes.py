@@ -27,7 +27,7 @@ from numba import njit
 from ._box import box_solve
 from ._inputs import input_eval_piece, input_poly
 from ._laws import learned_magnitude, relative_displacement, stribeck_drop
-from ._linalg import dot, solve_multi, weighted_pinv
+from ._linalg import dot, fmax, fmin, solve_multi, weighted_pinv
 from ._trig import harmonics_into
 
 STICK = 0
@@ -169,8 +169,8 @@ def slip_excess(sl, j, v, N, s, xr):
     fk = sl[nr - 1, j]
     av = abs(v)
     if sl[3, j] > 0.0:
-        return (min(learned_magnitude(sl, j, av, s, xr), fs) - fk) * max(N, 0.0)
-    return sl[2, j] * av + stribeck_drop(sl, j, av, fs, fk) * max(N, 0.0)
+        return (fmin(learned_magnitude(sl, j, av, s, xr), fs) - fk) * fmax(N, 0.0)
+    return sl[2, j] * av + stribeck_drop(sl, j, av, fs, fk) * fmax(N, 0.0)
 
 
 @njit(cache=True, inline="always")
@@ -218,7 +218,7 @@ def kinetic_force(em, j, z, s):
     Gz, sl = em.Gz, em.sl
     v, N = _velocity_normal(Gz, em.Nz, j, z, e0)
     xr = _slip_xr(sl, Gz, em.n, em.r, j, z)
-    return max(rowdot(em.Lk, j, z) + (slip_excess(sl, j, v, N, s, xr) - z[e0 + j]), 0.0)
+    return fmax(rowdot(em.Lk, j, z) + (slip_excess(sl, j, v, N, s, xr) - z[e0 + j]), 0.0)
 
 
 @njit(cache=True, inline="always")
@@ -467,18 +467,18 @@ def select_modes(z, mode_old, fired, em, mode_new, fb, ib, Gw, Fw, aw):
                 Fw[j] = 0.0
             else:
                 Fw[j] = mode_new[j] * (kinetic_force(em, j, z, mode_new[j]) if vd != 0
-                                       else max(rowdot(Lk, j, z), 0.0))
+                                       else fmax(rowdot(Lk, j, z), 0.0))
         cmax = 0.0
         for j in range(m):
             if mode_new[j] == STICK:
                 c = rowdot(C0, j, z)
-                cmax = max(cmax, rowscale(C0, j, z))
+                cmax = fmax(cmax, rowscale(C0, j, z))
                 for i in range(m):
                     c -= G[j, i] * Fw[i]
-                    cmax = max(cmax, abs(G[j, i] * Fw[i]))
+                    cmax = fmax(cmax, abs(G[j, i] * Fw[i]))
                 ib[0, ns] = j
                 fb[0, ns] = c
-                fb[1, ns] = max(rowdot(Ls, j, z), 0.0)
+                fb[1, ns] = fmax(rowdot(Ls, j, z), 0.0)
                 ns += 1
         if ns == 0:
             break
@@ -540,7 +540,7 @@ def project(z, slot, mode, em, Gi, gw):
                     lam += Gi[slot, j, k] * gw[k]
                 dv += em.Wm[i, j] * lam
         z[n + i] -= dv
-        big = max(big, abs(dv))
+        big = fmax(big, abs(dv))
     return big
 
 

@@ -28,6 +28,7 @@ from numba import njit
 from ..codes import MAX_STEPS, STEP_TOO_SMALL, SUCCESS
 from ._closed_data import next_knot
 from ._inputs import SLOPE_ULPS, piece, slope_scale
+from ._linalg import fmax, fmin
 from ._modes import STICK, fill_z_piece, project, rowdot
 from ._rk import initial_step, initial_step_h0, step_factor
 
@@ -271,7 +272,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
             if h_abs < min_step:
                 counters[0] = n_steps
                 return STEP_TOO_SMALL, t, nrow, kg, False
-            t_new = min(t + h_abs, t1)
+            t_new = fmin(t + h_abs, t1)
             clipped = tk < t_new
             if clipped:
                 t_new = tk
@@ -294,7 +295,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
             e5 = 0.0
             e3 = 0.0
             for i in range(n2):
-                sc = atol[i] + max(abs(y[i]), abs(ynew[i])) * rtol
+                sc = atol[i] + fmax(abs(y[i]), abs(ynew[i])) * rtol
                 a5 = 0.0
                 a3 = 0.0
                 for j in range(nst + 1):
@@ -312,7 +313,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
             rejected = True
             counters[1] += 1
         if clipped and not rejected:
-            h_abs = max(h_abs, h_want)  # a step cut short at a knot: keep the step size
+            h_abs = fmax(h_abs, h_want)  # a step cut short at a knot: keep the step size
         n_steps += 1
         # dense output (scipy DOP853._dense_output_impl)
         for s in range(nst + 1, RA.shape[0]):
@@ -396,7 +397,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
                         qm = q
                 scale = 0.0
                 for q in range(9):
-                    scale = max(scale, abs(smp[e, q]))
+                    scale = fmax(scale, abs(smp[e, q]))
                 if za[e] == 0 and smp[e, qm] < smp[e, qm - 1] and smp[e, qm] < smp[e, qm + 1] \
                         and smp[e, qm] < 1e-2 * scale:
                     a_ = (qm - 1) / 8.0
@@ -404,7 +405,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
                     gr = 0.6180339887498949
                     c_ = b_ - gr * (b_ - a_)
                     d_ = a_ + gr * (b_ - a_)
-                    fmin = smp[e, qm]
+                    gmin = smp[e, qm]
                     smin = qm / 8.0
                     for _ in range(60):
                         fc = _gd(Fd, yold, t, h, c_, slot, e, Ev, n2, ki, z, em, mode, wtmp,
@@ -413,25 +414,25 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
                                   False)
                         if fc < fd_:
                             b_ = d_
-                            if fc < fmin:
-                                fmin = fc
+                            if fc < gmin:
+                                gmin = fc
                                 smin = c_
                         else:
                             a_ = c_
-                            if fd_ < fmin:
-                                fmin = fd_
+                            if fd_ < gmin:
+                                gmin = fd_
                                 smin = d_
-                        if fmin <= 0.0 or (b_ - a_) * h < 1e-12:
+                        if gmin <= 0.0 or (b_ - a_) * h < 1e-12:
                             break
                         c_ = b_ - gr * (b_ - a_)
                         d_ = a_ + gr * (b_ - a_)
-                    if fmin <= 0.0:
+                    if gmin <= 0.0:
                         rt = _root(Fd, yold, t, h, slot, e, Ev, n2, ki, z, em, mode, wtmp, False,
-                                   (qm - 1) / 8.0, smin, smp[e, qm - 1], fmin)
+                                   (qm - 1) / 8.0, smin, smp[e, qm - 1], gmin)
                         if sig < 0.0 or rt < sig:
                             sig = rt
                             estar = e
-        te = t_new if sig < 0.0 else min(t + sig * h, t_new)
+        te = t_new if sig < 0.0 else fmin(t + sig * h, t_new)
         # output rows up to te
         if record:
             while kg <= nint:
@@ -483,7 +484,7 @@ def advance(em, ki, ci, t0, t1, dt_out, record, nint, max_cells, t, y, mode, slo
                 wtmp[i] = ynew[i]
         else:
             _dense(Fd, yold, sig, wtmp)
-        s2 = min(1.0, sig + 1e-11 / h)
+        s2 = fmin(1.0, sig + 1e-11 / h)
         for e in range(ne):
             v = _g(te, t, wtmp, slot, e, Ev, n2, ki, z, em, mode)
             v2 = _gd(Fd, yold, t, h, s2, slot, e, Ev, n2, ki, z, em, mode, ytmp, False)

@@ -17,6 +17,8 @@ import math
 
 from numba import njit
 
+from ._linalg import fmax
+
 TWO_OVER_PI = 0.63661977236758134308
 PIO2_1 = 1.57079632673412561417e+00  # pi/2, first 33 bits
 PIO2_2 = 6.07710050630396597660e-11  # the next 33 bits
@@ -73,7 +75,7 @@ def harmonics_into(om, t, s):
     three times the sines' own cost on the seed's rows (perf)."""
     big = 0.0
     for k in range(om.size):
-        big = max(big, abs(om[k]))
+        big = fmax(big, abs(om[k]))
     if big * abs(t) <= REDUCE_MAX:
         for k in range(om.size):
             sn, cs = sincos(om[k] * t)
